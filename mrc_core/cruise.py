@@ -1,0 +1,449 @@
+"""Cruise operating points for arrays of flight conditions: MRC, LRC, ECON, M_MD, max level.
+
+This is the public face of mrc_core: industry units in (ft, lb, ft², deg, °C), SI inside, and
+for each operating point a dict of arrays whose names carry their unit. Every array input
+broadcasts, so one call evaluates a million points.
+
+Choices where the paper is silent (stated here and in the README):
+- Range is the Breguet cruise-climb range at the point's Mach and C_L from the given weight to
+  weight − (1 − reserve_fraction)·fuel_lb (model-notes: 10 % of the 161,000 lb is reserve).
+- LRC is the faster Mach with 99 % of the maximum SAR; ECON minimises (fuel flow + CI time
+  cost)/TAS with the Boeing cost index CI in 100 lb/h (0–999), or Airbus CI in kg/min.
+- Thrust available is MCT (eq 24) of all engines unless `engines_operating` says otherwise; a
+  point is `thrust_feasible` where MCT ≥ drag; `above_mmo` marks Mach above the airplane's M_MO.
+- Every Mach search is bounded by M = 0.999; a point with no root there is not converged (NaN).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import drag, fuel, thrust
+from .aircraft import Aircraft, Engine, load_aircraft
+from .atmosphere import GAMMA, isa
+from .objective import Params
+from .range_equation import breguet_range_m, specific_air_range_m_per_n
+from .solver import (
+    LRC_SAR_FRACTION,
+    Root,
+    solve_econ,
+    solve_lrc,
+    solve_max_level,
+    solve_min_drag,
+    solve_mrc,
+)
+from .units import (
+    FT2_TO_M2,
+    FT_TO_M,
+    KT_TO_M_S,
+    LB_TO_KG,
+    LB_TO_N,
+    NM_TO_M,
+    SPEED_UNITS_M_S,
+    sar_si_to_nm_per_1000lb,
+)
+from .validation import check_choice, check_positive, check_range
+
+POINT_FIELDS = (
+    "mach",
+    "tas_kt",
+    "sar_nm_per_1000lb",
+    "range_nm",
+    "fuel_flow_lb_per_h",
+    "cl",
+    "cd",
+    "cd_parasitic",
+    "cd_induced",
+    "cd_wave",
+    "wave_drag_fraction",
+    "mach_cr",
+    "mach_dd",
+    "drag_lb",
+    "thrust_available_lb",
+    "thrust_margin_lb",
+    "thrust_feasible",
+    "above_mmo",
+    "converged",
+    "iterations",
+)
+OPERATING_POINTS = ("mrc", "lrc", "econ", "md", "max_level", "at_mach")
+COST_INDEX_UNITS = ("boeing", "airbus")
+COST_INDEX_MAX = 999.0
+ALTITUDE_RANGE_FT = (-2000.0, 65616.0)
+WEIGHT_RANGE_LB = (0.0, 2.0e6)
+AREA_RANGE_FT2 = (0.0, 2.0e4)
+SWEEP_RANGE_DEG = (0.0, 60.0)
+BACKENDS = ("auto", "numba", "numpy")
+
+
+@dataclass(frozen=True)
+class Conditions:
+    """Validated inputs of a cruise evaluation, in SI, broadcast to one shape."""
+
+    aircraft: Aircraft
+    engine: Engine
+    fuel_law: str
+    altitude_m: np.ndarray
+    weight_n: np.ndarray
+    area_m2: np.ndarray
+    sweep_rad: np.ndarray
+    technology_factor: np.ndarray
+    thickness_ratio: np.ndarray
+    wave: np.ndarray
+    isa_dev_k: np.ndarray
+    final_weight_n: np.ndarray
+    engines_operating: int
+    rating_thrust_lb: float
+    prandtl_glauert: bool
+    law_c_exponent: float
+    tsfc_ref_factor: float
+
+    @property
+    def shape(self):
+        return self.weight_n.shape
+
+
+def _cost_index_fuel_rate_n_per_s(cost_index, unit: str):
+    """Time cost as an equivalent fuel weight flow: Boeing CI is 100 lb/h, Airbus CI kg/min."""
+    if unit == "boeing":
+        return cost_index * 100.0 * LB_TO_N / 3600.0
+    return cost_index * LB_TO_N / LB_TO_KG / 60.0
+
+
+def conditions(
+    aircraft: Aircraft | str = "reference",
+    engine: Engine | str | None = None,
+    *,
+    altitude_ft=33000.0,
+    weight_lb=None,
+    wing_area_ft2=None,
+    sweep_deg=None,
+    korn_technology_factor=None,
+    thickness_ratio=None,
+    fuel_law: str = "d",
+    wave_drag=True,
+    isa_dev_c=0.0,
+    fuel_lb=None,
+    reserve_fraction=0.10,
+    engines_operating: int | None = None,
+    rating: str = "mct",
+    prandtl_glauert: bool = False,
+    law_c_exponent: float = fuel.LAW_C_EXPONENT,
+    tsfc_ref_factor: float = fuel.LAW_C_TSFC_REF_FACTOR,
+    shape: tuple = (),
+) -> Conditions:
+    """Check every input (ValueError naming field, value and valid range) and convert to SI.
+
+    All arrays are broadcast together and with `shape` (e.g. that of a cost-index array).
+    """
+    if not isinstance(aircraft, Aircraft):
+        aircraft = load_aircraft(aircraft)
+    if not isinstance(engine, Engine):
+        engine = aircraft.engine(engine)
+    check_choice("fuel_law", fuel_law, fuel.FUEL_LAWS)
+    check_choice("rating", rating, thrust.RATINGS)
+    altitude = check_range("altitude_ft", altitude_ft, *ALTITUDE_RANGE_FT, "ft")
+    weight = aircraft.mtow_lb if weight_lb is None else weight_lb
+    weight = check_range("weight_lb", weight, *WEIGHT_RANGE_LB, "lb", low_open=True)
+    area = aircraft.area_ft2 if wing_area_ft2 is None else wing_area_ft2
+    area = check_range("wing_area_ft2", area, *AREA_RANGE_FT2, "ft2", low_open=True)
+    sweep = aircraft.sweep_deg if sweep_deg is None else sweep_deg
+    sweep = check_range("sweep_deg", sweep, *SWEEP_RANGE_DEG, "deg")
+    tech = aircraft.korn_technology_factor if korn_technology_factor is None else korn_technology_factor
+    tech = check_range("korn_technology_factor", tech, 0.7, 1.0)
+    tc = aircraft.thickness_ratio if thickness_ratio is None else thickness_ratio
+    tc = check_range("thickness_ratio", tc, 0.0, 0.25, low_open=True)
+    isa_dev = check_range("isa_dev_c", isa_dev_c, -50.0, 50.0, "C")
+    fuel_weight = aircraft.fuel_capacity_lb if fuel_lb is None else fuel_lb
+    fuel_weight = check_positive("fuel_lb", fuel_weight, "lb")
+    reserve = check_range("reserve_fraction", reserve_fraction, 0.0, 1.0, high_open=True)
+    wave = np.asarray(wave_drag)
+    if wave.dtype != bool:
+        raise ValueError(f"wave_drag = {wave_drag!r} must be true or false")
+    operating = engine.count if engines_operating is None else engines_operating
+    if isinstance(operating, bool) or not isinstance(operating, int | np.integer):
+        raise ValueError(f"engines_operating = {operating!r} must be a whole number")
+    if not 1 <= operating <= engine.count:
+        raise ValueError(
+            f"engines_operating = {operating} is outside the valid range [1, {engine.count}]"
+        )
+    check_range("law_c_exponent", law_c_exponent, 0.0, 2.0)
+    check_range("tsfc_ref_factor", tsfc_ref_factor, 0.1, 5.0)
+    final_weight = weight - (1.0 - reserve) * fuel_weight
+    if np.any(final_weight <= 0.0):
+        bad = np.broadcast_to(fuel_weight, final_weight.shape)[final_weight <= 0.0].flat[0]
+        raise ValueError(
+            f"fuel_lb = {bad:g} lb burns the airplane's whole weight: the usable fuel "
+            f"(1 - reserve_fraction)·fuel_lb must be less than weight_lb"
+        )
+    arrays = np.broadcast_arrays(
+        altitude, weight, area, sweep, tech, tc, wave, isa_dev, final_weight, np.empty(shape)
+    )[:-1]
+    altitude, weight, area, sweep, tech, tc, wave, isa_dev, final_weight = arrays
+    rated = engine.mct_thrust_lb if rating == "mct" else engine.toga_thrust_lb
+    return Conditions(
+        aircraft=aircraft,
+        engine=engine,
+        fuel_law=fuel_law,
+        altitude_m=altitude * FT_TO_M,
+        weight_n=weight * LB_TO_N,
+        area_m2=area * FT2_TO_M2,
+        sweep_rad=np.radians(sweep),
+        technology_factor=tech,
+        thickness_ratio=tc,
+        wave=wave.astype(float),
+        isa_dev_k=isa_dev,
+        final_weight_n=final_weight * LB_TO_N,
+        engines_operating=int(operating),
+        rating_thrust_lb=float(rated),
+        prandtl_glauert=bool(prandtl_glauert),
+        law_c_exponent=float(law_c_exponent),
+        tsfc_ref_factor=float(tsfc_ref_factor),
+    )
+
+
+@dataclass(frozen=True)
+class Model:
+    """Conditions turned into the solver's constants (see `objective.Params`)."""
+
+    cond: Conditions
+    atmosphere: object
+    params: Params
+    tsfc_scale_per_s: np.ndarray  # TSFC = tsfc_scale · φ(M), 1/s
+    thrust_static_n: np.ndarray  # n_e·T_rated·σ^s (eq 24)
+
+
+def build_model(cond: Conditions) -> Model:
+    """Atmosphere, lift constant k, Korn/Lock constants and fuel-law scale for each point."""
+    ac, eng = cond.aircraft, cond.engine
+    atm = isa(cond.altitude_m, cond.isa_dev_k)
+    k = cond.weight_n / (0.5 * GAMMA * atm.pressure_pa * cond.area_m2)
+    mdd0 = drag.korn_mach_dd_zero_lift(cond.sweep_rad, cond.technology_factor, cond.thickness_ratio)
+    offset = drag.drag_rise_offset(ac.lock_exponent_m, ac.lock_factor_z, ac.drag_rise_slope)
+    law = fuel.fuel_law_code(cond.fuel_law)
+    n = {0: 0.0, 1: 0.0, 2: cond.law_c_exponent, 3: eng.fuel_law_exponent_n}[law]
+    params = Params(
+        k=k,
+        cd0=ac.cd0,
+        k_induced=ac.k_induced,
+        k_camber=ac.k_camber,
+        prandtl_glauert=1.0 if cond.prandtl_glauert else 0.0,
+        c0=mdd0 - offset,
+        e=drag.korn_lift_slope(cond.sweep_rad, ac.korn_slope),
+        f_sqrt_k=ac.lift_factor_f * np.sqrt(k),
+        z=ac.lock_factor_z,
+        m=ac.lock_exponent_m,
+        law=law,
+        n=n,
+    )
+    coefficient = fuel.tsfc_coefficient(cond.fuel_law, eng.tsfc0_per_h / 3600.0, cond.tsfc_ref_factor)
+    temperature_factor = 1.0 if cond.fuel_law == "a" else np.sqrt(atm.theta)
+    static = (
+        cond.engines_operating
+        * cond.rating_thrust_lb
+        * LB_TO_N
+        * atm.sigma**eng.thrust_sigma_exponent
+    )
+    return Model(cond, atm, params, coefficient * temperature_factor + 0.0 * k, static)
+
+
+def thrust_coefficients(model: Model):
+    """(t0, d1, d2) of eq 24 in Mach form, scaled by k/W, for `excess_thrust_residual`."""
+    eng = model.cond.engine
+    scale = model.atmosphere.speed_of_sound_m_s / SPEED_UNITS_M_S[eng.thrust_speed_unit]
+    t0 = model.thrust_static_n * model.params.k / model.cond.weight_n
+    return t0, eng.thrust_d1 * scale, eng.thrust_d2 * scale**2
+
+
+def cost_ratio(model: Model, cost_index, unit: str):
+    """ĉ of `econ_residual`: the time cost over the fuel-flow scale TSFC_coef·θ-factor·W/k."""
+    rate = _cost_index_fuel_rate_n_per_s(cost_index, unit)
+    return rate * model.params.k / (model.tsfc_scale_per_s * model.cond.weight_n)
+
+
+def evaluate_at_mach(model: Model, mach, root: Root | None = None) -> dict[str, np.ndarray]:
+    """All point fields at the given Mach (eq 9–10, 12, 21, 24–27); NaN where Mach is NaN."""
+    cond, atm, ac, eng = model.cond, model.atmosphere, model.cond.aircraft, model.cond.engine
+    mach = np.asarray(mach, dtype=float)
+    p = atm.pressure_pa
+    cl = drag.lift_coefficient(cond.weight_n, p, mach, cond.area_m2)
+    parts = drag.drag_breakdown(
+        mach,
+        cl,
+        cd0=ac.cd0,
+        k_induced=ac.k_induced,
+        k_camber=ac.k_camber,
+        sweep_rad=cond.sweep_rad,
+        technology_factor=cond.technology_factor,
+        thickness_ratio=cond.thickness_ratio,
+        korn_slope=ac.korn_slope,
+        lock_m=ac.lock_exponent_m,
+        lock_z=ac.lock_factor_z,
+        lift_factor_f=ac.lift_factor_f,
+        drag_rise_slope=ac.drag_rise_slope,
+        wave_drag=cond.wave > 0.0,
+        prandtl_glauert=cond.prandtl_glauert,
+    )
+    cd = parts.cd
+    drag_n = 0.5 * GAMMA * p * mach**2 * cond.area_m2 * cd
+    tas = mach * atm.speed_of_sound_m_s
+    tsfc_per_s = model.tsfc_scale_per_s * fuel.speed_factor(cond.fuel_law, mach, model.params.n)
+    thrust_n = thrust.thrust_available_n(
+        atm.sigma,
+        tas,
+        static_thrust_n=cond.rating_thrust_lb * LB_TO_N,
+        d1=eng.thrust_d1,
+        d2=eng.thrust_d2,
+        engines_operating=cond.engines_operating,
+        sigma_exponent=eng.thrust_sigma_exponent,
+        speed_unit=eng.thrust_speed_unit,
+    )
+    margin_lb = (thrust_n - drag_n) / LB_TO_N
+    range_m = breguet_range_m(tas, tsfc_per_s, cl / cd, cond.weight_n, cond.final_weight_n)
+    sar = specific_air_range_m_per_n(tas, tsfc_per_s, drag_n)
+    if root is None:
+        converged = np.isfinite(mach)
+        iterations = np.zeros(mach.shape, dtype=np.int64)
+    else:
+        converged, iterations = root.converged, root.iterations
+    shape = np.broadcast_shapes(mach.shape, cond.shape)
+    fields = {
+        "mach": mach,
+        "tas_kt": tas / KT_TO_M_S,
+        "sar_nm_per_1000lb": sar_si_to_nm_per_1000lb(sar),
+        "range_nm": range_m / NM_TO_M,
+        "fuel_flow_lb_per_h": tsfc_per_s * drag_n / LB_TO_N * 3600.0,
+        "cl": cl,
+        "cd": cd,
+        "cd_parasitic": parts.cd_parasitic,
+        "cd_induced": parts.cd_induced,
+        "cd_wave": parts.cd_wave,
+        "wave_drag_fraction": parts.wave_drag_fraction,
+        "mach_cr": parts.mach_cr,
+        "mach_dd": parts.mach_dd,
+        "drag_lb": drag_n / LB_TO_N,
+        "thrust_available_lb": thrust_n / LB_TO_N,
+        "thrust_margin_lb": margin_lb,
+        "thrust_feasible": margin_lb >= 0.0,
+        "above_mmo": mach > ac.mmo,
+        "converged": converged,
+        "iterations": iterations,
+    }
+    return {name: np.broadcast_to(value, shape) for name, value in fields.items()}
+
+
+def resolve_backend(backend: str) -> str:
+    """`auto` picks the compiled kernel when numba is importable, else the numpy path."""
+    check_choice("backend", backend, BACKENDS)
+    if backend != "auto":
+        return backend
+    try:
+        from . import kernel  # noqa: F401
+    except ImportError:
+        return "numpy"
+    return "numba"
+
+
+def solve_speeds(model: Model, cost_ratio_value=None, backend: str = "auto") -> dict[str, Root]:
+    """MRC, LRC and (with a cost ratio) ECON roots, by the numba kernel or the numpy solver."""
+    wave = model.cond.wave
+    if resolve_backend(backend) == "numba":
+        from .kernel import solve_mrc_lrc_econ
+
+        return solve_mrc_lrc_econ(model.params, wave, cost_ratio_value)
+    mrc = solve_mrc(model.params, wave)
+    roots = {"mrc": mrc, "lrc": solve_lrc(model.params, wave, mrc)}
+    if cost_ratio_value is not None:
+        roots["econ"] = solve_econ(model.params, wave, mrc, cost_ratio_value)
+    return roots
+
+
+@dataclass(frozen=True)
+class CruiseResult:
+    """Operating points → field → array. `columns()` flattens to `<point>_<field>`."""
+
+    points: dict[str, dict[str, np.ndarray]]
+    conditions: Conditions
+
+    def __getitem__(self, point: str) -> dict[str, np.ndarray]:
+        return self.points[point]
+
+    def columns(self, points=None) -> dict[str, np.ndarray]:
+        """Flat `{"mrc_mach": ..., "lrc_range_nm": ...}` for tables and parquet."""
+        chosen = points or self.points.keys()
+        return {f"{pt}_{name}": np.ravel(v) for pt in chosen for name, v in self.points[pt].items()}
+
+    def point(self, index=()) -> dict[str, dict]:
+        """One condition as plain Python values (what `mrc point --json` prints)."""
+        return {
+            pt: {name: _plain(np.asarray(v)[index]) for name, v in fields.items()}
+            for pt, fields in self.points.items()
+        }
+
+
+def _plain(value):
+    value = np.asarray(value).item()
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
+
+
+def cruise_points(
+    aircraft: Aircraft | str = "reference",
+    engine: Engine | str | None = None,
+    *,
+    cost_index=None,
+    cost_index_unit: str = "boeing",
+    mach=None,
+    points=("mrc", "lrc", "md", "max_level"),
+    backend: str = "auto",
+    **inputs,
+) -> CruiseResult:
+    """Solve the cruise operating points for arrays of conditions.
+
+    `inputs` are those of `conditions` (altitude_ft, weight_lb, wing_area_ft2, sweep_deg,
+    fuel_law, wave_drag, isa_dev_c, fuel_lb, reserve_fraction, …). Returns MRC, LRC, M_MD and
+    max-level points, ECON when `cost_index` is given and `at_mach` when `mach` is given.
+    """
+    for name in points:
+        check_choice("points", name, OPERATING_POINTS)
+    check_choice("cost_index_unit", cost_index_unit, COST_INDEX_UNITS)
+    ci = None
+    if cost_index is not None:
+        ci = check_range("cost_index", cost_index, 0.0, COST_INDEX_MAX)
+    at = None
+    if mach is not None:
+        at = check_range("mach", mach, 0.0, 1.0, low_open=True, high_open=True)
+    shape = np.broadcast_shapes(np.shape(ci), np.shape(at))
+    cond = conditions(aircraft, engine, shape=shape, **inputs)
+    model = build_model(cond)
+    ratio = None if ci is None else cost_ratio(model, ci, cost_index_unit)
+    roots = solve_speeds(model, ratio, backend)
+    result = {name: evaluate_at_mach(model, roots[name].mach, roots[name]) for name in roots}
+    if "md" in points or "max_level" in points:
+        min_drag = solve_min_drag(model.params, cond.wave)
+        result["md"] = evaluate_at_mach(model, min_drag.mach, min_drag)
+        if "max_level" in points:
+            top = solve_max_level(model.params, cond.wave, thrust_coefficients(model), min_drag)
+            result["max_level"] = evaluate_at_mach(model, top.mach, top)
+    if at is not None:
+        result["at_mach"] = evaluate_at_mach(model, at)
+    order = [p for p in OPERATING_POINTS if p in result and (p in points or p in ("econ", "at_mach"))]
+    return CruiseResult({p: result[p] for p in order}, cond)
+
+
+def mach_curve(aircraft: Aircraft | str = "reference", engine=None, *, mach, **inputs):
+    """Point fields along a Mach array for one condition (charts: SAR, range, drag vs Mach)."""
+    at = check_range("mach", mach, 0.0, 1.0, low_open=True, high_open=True)
+    model = build_model(conditions(aircraft, engine, **inputs))
+    return evaluate_at_mach(model, at)
+
+
+__all__ = [
+    "POINT_FIELDS",
+    "LRC_SAR_FRACTION",
+    "CruiseResult",
+    "conditions",
+    "cruise_points",
+    "mach_curve",
+]

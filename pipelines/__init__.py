@@ -1,0 +1,1 @@
+"""Factorial cruise-performance sweeps into validated, partitioned parquet datasets."""
