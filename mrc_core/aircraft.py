@@ -8,6 +8,8 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .validation import format_number
+
 DATA_DIR = Path(__file__).resolve().parent.parent / "data"
 AIRCRAFT_DIR = DATA_DIR / "aircraft"
 ENGINE_DIR = DATA_DIR / "engines"
@@ -53,6 +55,7 @@ ENGINE_FIELDS = {
     "thrust_d2": (0.0, 1.0, False),
     "thrust_sigma_exponent": (0.0, 2.0, False),
 }
+ENGINE_DEFAULTS = {"thrust_sigma_exponent": 0.7}  # the project's choice for eq 24 (thrust.py)
 SPEED_UNITS = ("ft/s", "kt", "m/s")
 
 
@@ -118,7 +121,8 @@ def _check_value(source: str, name: str, value, low, high, low_open):
     if below or value > high:
         left = "(" if low_open else "["
         raise ValueError(
-            f"{source}: field {name} = {value!r} is outside the valid range {left}{low:g}, {high:g}]"
+            f"{source}: field {name} = {value!r} is outside the valid range "
+            f"{left}{format_number(low)}, {format_number(high)}]"
         )
     return float(value)
 
@@ -157,9 +161,10 @@ def engine_from_mapping(data: dict, source: str, default_name: str) -> Engine:
     """Build an Engine from a TOML table, naming `source` and the field in any error."""
     values = {}
     for name, (low, high, low_open) in ENGINE_FIELDS.items():
-        if name not in data:
+        value = data.get(name, ENGINE_DEFAULTS.get(name))
+        if value is None:
             raise ValueError(f"{source}: missing field {name}")
-        values[name] = _check_value(source, name, data[name], low, high, low_open)
+        values[name] = _check_value(source, name, value, low, high, low_open)
     values["count"] = int(values["count"])
     unit = data.get("thrust_speed_unit", "ft/s")
     if unit not in SPEED_UNITS:

@@ -61,7 +61,8 @@ def isa_pressure_pa(altitude_m):
 def isa(altitude_m, isa_dev_k=0.0) -> Atmosphere:
     """Atmosphere at pressure altitude `altitude_m` with temperature offset `isa_dev_k`.
 
-    θ = T/T_SL, δ = p/p_SL, σ = δ/θ and a = √(γ R T) (model-notes "Atmosphere"; the paper's ISA, [51]).
+    θ = T/T_SL, δ = p/p_SL, σ = δ/θ and a = √(γ R T) (model-notes "Atmosphere"; the paper's
+    ISA, its ref. [51]).
     Valid from −610 m to 20,000 m and for |ISA deviation| ≤ 50 K.
     """
     h = check_range("altitude_m", altitude_m, ALTITUDE_MIN_M, ALTITUDE_MAX_M, "m")

@@ -149,7 +149,11 @@ def conditions(
     area = check_range("wing_area_ft2", area, *AREA_RANGE_FT2, "ft2", low_open=True)
     sweep = aircraft.sweep_deg if sweep_deg is None else sweep_deg
     sweep = check_range("sweep_deg", sweep, *SWEEP_RANGE_DEG, "deg")
-    tech = aircraft.korn_technology_factor if korn_technology_factor is None else korn_technology_factor
+    tech = (
+        aircraft.korn_technology_factor
+        if korn_technology_factor is None
+        else korn_technology_factor
+    )
     tech = check_range("korn_technology_factor", tech, 0.7, 1.0)
     tc = aircraft.thickness_ratio if thickness_ratio is None else thickness_ratio
     tc = check_range("thickness_ratio", tc, 0.0, 0.25, low_open=True)
@@ -236,7 +240,9 @@ def build_model(cond: Conditions) -> Model:
         law=law,
         n=n,
     )
-    coefficient = fuel.tsfc_coefficient(cond.fuel_law, eng.tsfc0_per_h / 3600.0, cond.tsfc_ref_factor)
+    coefficient = fuel.tsfc_coefficient(
+        cond.fuel_law, eng.tsfc0_per_h / 3600.0, cond.tsfc_ref_factor
+    )
     temperature_factor = 1.0 if cond.fuel_law == "a" else np.sqrt(atm.theta)
     static = (
         cond.engines_operating
@@ -428,7 +434,9 @@ def cruise_points(
             result["max_level"] = evaluate_at_mach(model, top.mach, top)
     if at is not None:
         result["at_mach"] = evaluate_at_mach(model, at)
-    order = [p for p in OPERATING_POINTS if p in result and (p in points or p in ("econ", "at_mach"))]
+    order = [
+        p for p in OPERATING_POINTS if p in result and (p in points or p in ("econ", "at_mach"))
+    ]
     return CruiseResult({p: result[p] for p in order}, cond)
 
 

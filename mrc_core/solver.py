@@ -116,14 +116,23 @@ def onset_mach(p: Params, mach_free, fallback):
     return np.where(dips, np.maximum(root.mach, fallback), fallback), root.iterations
 
 
+def wave_drag_branch(p: Params, free: Root):
+    """Where the MRC with wave drag differs from the wave-free one: wave drag is active at the
+    wave-free root, or that root lies beyond M_HI (then wave drag may still bring one below)."""
+    slope_at_top, _ = mrc_residual(np.full(np.shape(free.mach), M_HI), p, 0.0, 0.0)
+    beyond = ~free.converged & (slope_at_top < 0.0)
+    with np.errstate(invalid="ignore"):
+        active = free.converged & (wave_bracket(free.mach, p) > 0.0)
+    return active | beyond
+
+
 def solve_mrc(p: Params, wave) -> Root:
     """Maximum-range-cruise Mach: maximum SAR (eq 23/29), honouring the wave-drag branch."""
     wave = np.asarray(wave, dtype=float)
     mach_md = min_drag_mach_free(p)
     lo = 0.5 * mach_md
     free = newton_bracketed(mrc_residual, p, 0.0, 0.0, lo, M_HI, free_mrc_guess(p, mach_md))
-    with np.errstate(invalid="ignore"):
-        needs_wave = (wave > 0.0) & free.converged & (wave_bracket(free.mach, p) > 0.0)
+    needs_wave = (wave > 0.0) & wave_drag_branch(p, free)
     start = np.where(free.converged, free.mach, M_HI)
     lo_wave, onset_iterations = onset_mach(p, start, lo)
     with_wave = newton_bracketed(mrc_residual, p, 1.0, 0.0, lo_wave, start, start, needs_wave)
@@ -149,9 +158,13 @@ def solve_econ(p: Params, wave, mrc: Root, cost_ratio) -> Root:
     cost_ratio = np.asarray(cost_ratio, dtype=float)
     start = np.where(mrc.converged, mrc.mach, M_HI)
     guess = np.minimum(start * 1.02, M_HI)
-    active = mrc.converged & (cost_ratio > 0.0)
-    root = newton_bracketed(econ_residual, p, wave, cost_ratio, start, M_HI, guess, active)
-    at_mrc = mrc.converged & (cost_ratio == 0.0)
+    # where the ECON slope is already ≥ 0 at MRC (CI = 0, or a CI so small that it is lost in
+    # rounding), ECON is MRC
+    slope_at_mrc, _ = econ_residual(start, p, wave, cost_ratio)
+    at_mrc = mrc.converged & ((cost_ratio == 0.0) | (slope_at_mrc >= 0.0))
+    root = newton_bracketed(
+        econ_residual, p, wave, cost_ratio, start, M_HI, guess, mrc.converged & ~at_mrc
+    )
     return Root(
         np.where(at_mrc, mrc.mach, root.mach),
         at_mrc | root.converged,

@@ -7,6 +7,13 @@ def _first_bad(values: np.ndarray, bad: np.ndarray):
     return values[bad].flat[0] if bad.any() else None
 
 
+def format_number(value: float) -> str:
+    """Readable bound: 2,000,000 rather than 2e+06, 0.999 as is."""
+    if np.isfinite(value) and abs(value) >= 1e3 and float(value).is_integer():
+        return f"{value:,.0f}"
+    return f"{value:g}"
+
+
 def check_range(
     name: str,
     value,
@@ -30,8 +37,8 @@ def check_range(
         right = ")" if high_open else "]"
         suffix = f" {unit}" if unit else ""
         raise ValueError(
-            f"{name} = {_first_bad(arr, bad):g}{suffix} is outside the valid range "
-            f"{left}{low:g}, {high:g}{right}{suffix}"
+            f"{name} = {format_number(_first_bad(arr, bad))}{suffix} is outside the valid "
+            f"range {left}{format_number(low)}, {format_number(high)}{right}{suffix}"
         )
     return arr
 

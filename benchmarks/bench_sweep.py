@@ -1,0 +1,145 @@
+"""End-to-end `mrc sweep` benchmark: an N-point study with 3 cost indices, to parquet.
+
+    python benchmarks/bench_sweep.py                 # 10,000,000 points, in-process and --workers 2
+    python benchmarks/bench_sweep.py --points 1000000 --modes in-process
+    python benchmarks/bench_sweep.py --columns mrc_mach,mrc_range_nm --points 100000000
+
+Each run is `python -m pipelines.cli sweep SPEC --out data/sweeps/bench-<mode>` in a subprocess;
+peak RSS is the largest sum of RSS over the process tree (driver + Dask workers), sampled every
+0.1 s. Prints points/s, peak RSS and bytes on disk per run and ends with one JSON line
+{"points_per_s", "peak_rss_mb", "bytes_per_point", ...} (points/s: the fastest mode; RSS: the
+largest; bytes: per design point, points + ECON tables).
+"""
+
+import argparse
+import json
+import math
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import psutil
+
+REPO = Path(__file__).resolve().parent.parent
+OUT = REPO / "data" / "sweeps"
+
+
+def spec_text(points: int, columns: list[str] | None) -> tuple[str, int]:
+    """A factorial spec of about `points` points: 2 engines x 2 drag models x 5 sweeps x 5 areas x
+    100 altitudes x W weights (W chosen to reach the size), CI 0/50/100."""
+    per_weight = 2 * 2 * 5 * 5 * 100
+    weights = max(1, round(points / per_weight))
+    if weights == 1 and points < per_weight:
+        altitudes = max(1, points // (2 * 2 * 5 * 5))
+    else:
+        altitudes = 100
+    step_alt = 16000 / max(altitudes - 1, 1)
+    alt = [round(25000 + i * step_alt, 3) for i in range(altitudes)]
+    wts = [round(250000 + i * 200000 / max(weights - 1, 1), 3) for i in range(weights)]
+    lines = [
+        'aircraft = "reference"',
+        f'description = "benchmark, {len(alt) * len(wts) * 100:,} points"',
+        "chunk_size = 262144",
+    ]
+    if columns:
+        lines.append("columns = " + json.dumps(columns))
+    lines += [
+        "[axes]",
+        f"altitude_ft = {json.dumps(alt)}",
+        f"weight_lb = {json.dumps(wts)}",
+        "wing_area_ft2 = [2700, 2900, 3100, 3300, 3500]",
+        "sweep_deg = [27, 30, 33, 36, 39]",
+        'engine = ["hbpr", "uhbpr"]',
+        'fuel_law = ["d"]',
+        "wave_drag = [true, false]",
+        "cost_index = [0, 50, 100]",
+    ]
+    return "\n".join(lines) + "\n", len(alt) * len(wts) * 100
+
+
+def tree_rss(proc: psutil.Process) -> int:
+    total = 0
+    try:
+        for p in [proc] + proc.children(recursive=True):
+            try:
+                total += p.memory_info().rss
+            except psutil.Error:
+                pass
+    except psutil.Error:
+        pass
+    return total
+
+
+def run(spec: Path, out: Path, extra: list[str]) -> dict:
+    if out.exists():
+        shutil.rmtree(out)
+    args = [sys.executable, "-m", "pipelines.cli", "sweep", str(spec), "--out", str(out)]
+    args += ["--quiet", "--force", *extra]
+    started = time.perf_counter()
+    proc = subprocess.Popen(args, cwd=REPO)
+    watched = psutil.Process(proc.pid)
+    peak = 0
+    while proc.poll() is None:
+        peak = max(peak, tree_rss(watched))
+        time.sleep(0.1)
+    seconds = time.perf_counter() - started
+    if proc.returncode != 0:
+        raise SystemExit(f"sweep failed with status {proc.returncode}")
+    manifest = json.loads((out / "manifest.json").read_text())
+    points = manifest["rows"]["points"]
+    size = sum(p.stat().st_size for p in out.rglob("*.parquet"))
+    return {
+        "points": points,
+        "econ_rows": manifest["rows"]["econ"],
+        "seconds": round(seconds, 2),
+        "points_per_s": round(points / seconds, 1),
+        "peak_rss_mb": round(peak / 2**20, 1),
+        "bytes_on_disk": size,
+        "bytes_per_point": round(size / points, 1),
+    }
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--points", type=int, default=10_000_000)
+    parser.add_argument("--modes", default="in-process,workers-2", help="comma-separated")
+    parser.add_argument("--columns", default=None, help="comma-separated output columns to keep")
+    parser.add_argument("--backend", default="auto")
+    parser.add_argument("--keep", action="store_true", help="keep the datasets")
+    args = parser.parse_args(argv)
+    columns = args.columns.split(",") if args.columns else None
+    text, points = spec_text(args.points, columns)
+    OUT.mkdir(parents=True, exist_ok=True)
+    spec = OUT / "bench-spec.toml"
+    spec.write_text(text)
+    print(f"study: {points:,} design points x 3 cost indices ({spec})")
+    results = {}
+    for mode in args.modes.split(","):
+        extra = ["--backend", args.backend]
+        if mode.startswith("workers-"):
+            extra += ["--workers", mode.split("-", 1)[1]]
+        out = OUT / f"bench-{mode}"
+        result = run(spec, out, extra)
+        results[mode] = result
+        print(
+            f"{mode:>12}: {result['points_per_s']:>12,.0f} points/s  {result['seconds']:8.1f} s  "
+            f"peak RSS {result['peak_rss_mb']:8,.0f} MB  {result['bytes_on_disk'] / 1e9:6.2f} GB "
+            f"on disk ({result['bytes_per_point']:.1f} B/point)"
+        )
+        if not args.keep:
+            shutil.rmtree(out)
+    summary = {
+        "points_per_s": max(r["points_per_s"] for r in results.values()),
+        "peak_rss_mb": max(r["peak_rss_mb"] for r in results.values()),
+        "bytes_per_point": max(r["bytes_per_point"] for r in results.values()),
+        "points": points,
+        "modes": results,
+    }
+    print(json.dumps(summary, separators=(", ", ": ")))
+    return 0 if math.isfinite(summary["points_per_s"]) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

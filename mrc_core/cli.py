@@ -1,0 +1,194 @@
+"""The `mrc` command line: `mrc point`, `mrc critical-mach`, and the pipeline's subcommands.
+
+Bad input exits with status 2 and one `error:` line naming the field, the value and the valid
+range; no traceback reaches the user.
+"""
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from .critical_mach import critical_mach_from_cp
+from .cruise import cruise_points
+
+TABLE_COLUMNS = (
+    ("mach", "Mach", "{:.4f}"),
+    ("tas_kt", "TAS kt", "{:.1f}"),
+    ("sar_nm_per_1000lb", "SAR nm/klb", "{:.2f}"),
+    ("range_nm", "range nm", "{:,.0f}"),
+    ("fuel_flow_lb_per_h", "FF lb/h", "{:,.0f}"),
+    ("cl", "C_L", "{:.4f}"),
+    ("cd", "C_D", "{:.5f}"),
+    ("wave_drag_fraction", "C_Dw/C_D", "{:.2%}"),
+    ("mach_cr", "M_CR", "{:.4f}"),
+    ("mach_dd", "M_DD", "{:.4f}"),
+    ("thrust_margin_lb", "margin lb", "{:,.0f}"),
+)
+POINT_LABELS = {
+    "mrc": "MRC",
+    "lrc": "LRC",
+    "econ": "ECON",
+    "md": "M_MD",
+    "max_level": "max level (MCT)",
+    "at_mach": "at Mach",
+}
+
+
+class ArgumentError(ValueError):
+    """A command-line usage error (reported like any bad input, with exit status 2)."""
+
+
+class Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise ArgumentError(message)
+
+
+def add_point_options(parser: argparse.ArgumentParser) -> None:
+    """The flight-condition options shared by `mrc point` and `mrc report --point`."""
+    parser.add_argument("--aircraft", default="reference", help="built-in name or TOML path")
+    parser.add_argument("--engine", default=None, help="engine name (hbpr, uhbpr)")
+    parser.add_argument("--altitude-ft", type=float, default=33000.0)
+    parser.add_argument("--weight-lb", type=float, default=400000.0)
+    parser.add_argument("--wing-area-ft2", type=float, default=None)
+    parser.add_argument("--sweep-deg", type=float, default=None)
+    parser.add_argument("--fuel-law", default="d", help="a, b, c or d (eq 25)")
+    parser.add_argument("--no-wave-drag", action="store_true", help="drop Lock wave drag")
+    parser.add_argument("--cost-index", type=float, default=None, help="Boeing CI, 0-999")
+    parser.add_argument("--cost-index-unit", default="boeing", help="boeing or airbus")
+    parser.add_argument("--mach", type=float, default=None, help="also evaluate this Mach")
+    parser.add_argument("--isa-dev-c", type=float, default=0.0)
+    parser.add_argument("--fuel-lb", type=float, default=None)
+    parser.add_argument("--reserve-fraction", type=float, default=0.10)
+    parser.add_argument("--engines-operating", type=int, default=None, help="AEO by default")
+
+
+def point_inputs(args) -> dict:
+    """`cruise_points` keyword arguments from parsed point options."""
+    return {
+        "aircraft": args.aircraft,
+        "engine": args.engine,
+        "altitude_ft": args.altitude_ft,
+        "weight_lb": args.weight_lb,
+        "wing_area_ft2": args.wing_area_ft2,
+        "sweep_deg": args.sweep_deg,
+        "fuel_law": args.fuel_law,
+        "wave_drag": not args.no_wave_drag,
+        "cost_index": args.cost_index,
+        "cost_index_unit": args.cost_index_unit,
+        "mach": args.mach,
+        "isa_dev_c": args.isa_dev_c,
+        "fuel_lb": args.fuel_lb,
+        "reserve_fraction": args.reserve_fraction,
+        "engines_operating": args.engines_operating,
+    }
+
+
+def format_value(value, pattern: str) -> str:
+    if value is None or (isinstance(value, float) and not np.isfinite(value)):
+        return "—"
+    return pattern.format(value)
+
+
+def point_table(point: dict) -> str:
+    """A fixed-width table of the operating points of one condition."""
+    header = ["point"] + [label for _, label, _ in TABLE_COLUMNS] + ["feasible", "conv", "iter"]
+    rows = [header]
+    for name, fields in point.items():
+        row = [POINT_LABELS[name]]
+        row += [format_value(fields[key], pattern) for key, _, pattern in TABLE_COLUMNS]
+        feasible = fields["thrust_feasible"] and fields["converged"]
+        row += ["yes" if feasible else "NO", "yes" if fields["converged"] else "NO"]
+        row.append(str(fields["iterations"]))
+        rows.append(row)
+    widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
+    lines = ["  ".join(cell.rjust(w) for cell, w in zip(r, widths, strict=True)) for r in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def describe(args, result) -> str:
+    cond = result.conditions
+    wave = "with" if not args.no_wave_drag else "without"
+    return (
+        f"{cond.aircraft.name} / {cond.engine.name.upper()} x{cond.engines_operating}, "
+        f"{args.altitude_ft:,.0f} ft ISA{args.isa_dev_c:+g} C, {args.weight_lb:,.0f} lb, "
+        f"fuel law ({args.fuel_law}), {wave} wave drag"
+        + (
+            f", CI {args.cost_index:g} ({args.cost_index_unit})"
+            if args.cost_index is not None
+            else ""
+        )
+    )
+
+
+def run_point(args) -> int:
+    result = cruise_points(**point_inputs(args))
+    point = result.point()
+    if args.json:
+        print(json.dumps(point, indent=2 if args.pretty else None))
+    else:
+        print(describe(args, result))
+        print(point_table(point))
+        unconverged = [POINT_LABELS[n] for n, f in point.items() if not f["converged"]]
+        if unconverged:
+            print(
+                "not converged (no root with M <= 0.999 in the model's range): "
+                + ", ".join(unconverged)
+            )
+    return 0
+
+
+def run_critical_mach(args) -> int:
+    result = critical_mach_from_cp(args.cp_inc, args.sweep_deg)
+    values = {
+        "mach_cr_normal": float(result.mach_cr_normal),
+        "mach_cr": float(result.mach_cr),
+        "cp_compressible": float(result.cp_compressible),
+    }
+    if args.json:
+        print(json.dumps(values))
+    else:
+        for name, value in values.items():
+            print(f"{name:>16}  {value:.7f}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = Parser(prog="mrc", description="Cruise performance with transonic wave drag")
+    commands = parser.add_subparsers(dest="command", parser_class=Parser, required=True)
+    point = commands.add_parser("point", help="MRC/LRC/ECON/M_MD/max-level for one condition")
+    add_point_options(point)
+    point.add_argument("--json", action="store_true", help="print one JSON object")
+    point.add_argument("--pretty", action="store_true", help="indent the JSON")
+    point.set_defaults(func=run_point)
+    critical = commands.add_parser("critical-mach", help="critical Mach from C_p and sweep (eq 13)")
+    critical.add_argument("--cp-inc", type=float, required=True)
+    critical.add_argument("--sweep-deg", type=float, default=0.0)
+    critical.add_argument("--json", action="store_true")
+    critical.set_defaults(func=run_critical_mach)
+    from pipelines import cli as pipeline_cli
+    from pipelines import report_cli
+
+    pipeline_cli.register(commands)
+    report_cli.register(commands)
+    return parser
+
+
+def main(argv=None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        return args.func(args)
+    except ValueError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        return 0
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

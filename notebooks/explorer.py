@@ -1,0 +1,427 @@
+import marimo
+
+__generated_with = "0.26.0"
+app = marimo.App(width="full", app_title="MRC cruise explorer")
+
+with app.setup:
+    import json
+    import sys
+    import time
+
+    import marimo as mo
+    import polars as pl
+    from marimo._plugins.ui._core.ui_element import UIElement
+
+    from mrc_core import builtin_aircraft
+    from pipelines import report as views
+
+    FUEL_LAW_OPTIONS = {
+        "(a) TSFC0": "a",
+        "(b) TSFC0·√θ": "b",
+        "(c) TSFC_ref·√θ·M^n": "c",
+        "(d) TSFC0·√θ·(1+M)^n": "d",
+    }
+    CLI_OPTIONS = {
+        "aircraft": str,
+        "engine": str,
+        "altitude-ft": float,
+        "weight-lb": float,
+        "wing-area-ft2": float,
+        "sweep-deg": float,
+        "korn-technology-factor": float,
+        "thickness-ratio": float,
+        "fuel-law": str,
+        "wave-drag": str,
+        "no-wave-drag": str,
+        "cost-index": str,
+        "isa-dev-c": float,
+        "reserve-fraction": float,
+        "json": str,
+    }
+
+
+@app.class_definition
+class vega_chart(UIElement[dict, list]):
+    """A Vega-Lite chart whose value is the list of `point_id`s clicked (selection `pick`).
+
+    It feeds marimo's own `marimo-vega` front-end component a ready Vega-Lite dict, skipping
+    altair's object tree (~50 ms a chart), so the explorer updates within its 100 ms budget.
+    """
+
+    _name = "marimo-vega"
+
+    def __init__(self, spec: dict, field: str = "point_id") -> None:
+        self._field = field
+        super().__init__(
+            component_name="marimo-vega",
+            initial_value={},
+            label="",
+            on_change=None,
+            args={
+                "spec": spec,
+                "chart-selection": False,
+                "field-selection": False,
+                "embed-options": {},
+            },
+        )
+
+    def _convert_value(self, value: dict) -> list:
+        picked = (value or {}).get(views.SELECTION) or {}
+        keys = picked.get(self._field) or []
+        if isinstance(keys, str):
+            keys = [keys]
+        if not keys and isinstance(picked.get("vlPoint"), dict):
+            keys = [v[0] for v in picked["vlPoint"].get("or", []) if v]
+        return [str(key) for key in keys]
+
+
+@app.function
+def cli_inputs(args: dict) -> dict:
+    """Explorer inputs from `--altitude-ft 35000 …` (script mode, or `marimo run … -- …`).
+
+    ValueError names an unknown option or a value that is not a number.
+    """
+    inputs = dict(views.DEFAULT_INPUTS)
+    for key, raw in args.items():
+        if key not in CLI_OPTIONS:
+            options = ", ".join(f"--{name}" for name in CLI_OPTIONS)
+            raise ValueError(f"unknown option --{key} (options: {options})")
+        kind = CLI_OPTIONS[key]
+        value = raw[-1] if isinstance(raw, list) else raw
+        if key == "json":
+            continue
+        if key in ("wave-drag", "no-wave-drag"):
+            text = str(value).strip().lower()
+            on = text in ("", "true", "1", "yes", "on")
+            if text not in ("", "true", "false", "1", "0", "yes", "no", "on", "off"):
+                raise ValueError(f"--{key} = {value!r} must be true or false")
+            inputs["wave_drag"] = on if key == "wave-drag" else not on
+            continue
+        if key == "cost-index":
+            inputs["cost_index"] = tuple(views.parse_cost_indices(str(value)))
+            continue
+        try:
+            inputs[key.replace("-", "_")] = kind(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"--{key} = {value!r} is not a number") from None
+    return inputs
+
+
+@app.function
+def script_report(view) -> str:
+    """The tables printed by `python notebooks/explorer.py …`."""
+    return "\n\n".join(
+        [
+            view.description,
+            views.text_table(view.table, views.POINT_COLUMNS),
+            "With / without wave drag\n" + views.text_table(view.delta, views.DELTA_COLUMNS),
+            "MRC by fuel law (Table 4)\n"
+            + views.text_table(view.fuel_laws, views.FUEL_LAW_COLUMNS),
+            f"computed in {view.elapsed_ms:.1f} ms",
+        ]
+    )
+
+
+@app.function
+def status_line(elapsed_ms: float, budget_ms: float = 100.0) -> str:
+    """The small line that says how long the last update took."""
+    mark = "✓" if elapsed_ms < budget_ms else "⚠ over the"
+    return (
+        f"Updated in {elapsed_ms:.1f} ms (tables + charts, 200-point Mach curve) "
+        f"{mark} {budget_ms:.0f} ms budget"
+    )
+
+
+@app.cell(hide_code=True)
+def _():
+    mo.md(r"""
+    # MRC cruise explorer
+
+    Maximum-range (MRC), long-range (LRC) and economy (ECON) cruise of a transport jet with
+    transonic wave drag — Wislicenus & Daidzic (2022). Defaults are the paper's reference case
+    (FL330, 400,000 lb, HBPR, fuel law (d)). Click an operating point in the SAR or range chart
+    to highlight it in the table.
+    """)
+    return
+
+
+@app.cell
+def _():
+    # Compile/load the solver kernel before the first interaction.
+    warm_s = views.warm_up()
+    return (warm_s,)
+
+
+@app.cell
+def _():
+    mode = mo.app_meta().mode
+    try:
+        start = cli_inputs(dict(mo.cli_args()))
+        cli_error = None
+    except ValueError as error:
+        start, cli_error = dict(views.DEFAULT_INPUTS), str(error)
+    return cli_error, mode, start
+
+
+@app.cell
+def _(cli_error, mode, warm_s):
+    if mode == "script":
+        if cli_error:
+            print(f"error: {cli_error}", file=sys.stderr)
+            sys.exit(2)
+    mo.stop(mode == "script")
+    mo.callout(cli_error, kind="danger") if cli_error else mo.md(
+        f"<small>solver ready ({warm_s:.1f} s to load)</small>"
+    )
+    return
+
+
+@app.cell
+def _(start):
+    _names = builtin_aircraft()
+    aircraft_ui = mo.ui.dropdown(
+        _names,
+        value=start["aircraft"] if start["aircraft"] in _names else _names[0],
+        label="Airplane",
+    )
+    aircraft_file = mo.ui.text(
+        value="" if start["aircraft"] in _names else str(start["aircraft"]),
+        placeholder="or a path to an airplane .toml",
+        label="Airplane file",
+    )
+    return aircraft_file, aircraft_ui
+
+
+@app.cell
+def _(aircraft_file, aircraft_ui):
+    aircraft_name = aircraft_file.value.strip() or aircraft_ui.value
+    try:
+        airplane = views.cached_aircraft(aircraft_name)
+        aircraft_error = None
+    except ValueError as error:
+        airplane, aircraft_error = views.cached_aircraft("reference"), str(error)
+        aircraft_name = "reference"
+    return aircraft_error, aircraft_name, airplane
+
+
+@app.cell
+def _(airplane, start):
+    _engines = sorted(airplane.engines)
+    _engine = (start["engine"] or airplane.default_engine).lower()
+    engine_ui = mo.ui.dropdown(
+        _engines, value=_engine if _engine in _engines else airplane.default_engine, label="Engine"
+    )
+    _fl = min(max(round(start["altitude_ft"] / 500) * 5, 50), 450)
+    altitude_ui = mo.ui.slider(
+        50, 450, step=5, value=_fl, label="Flight level", show_value=True, include_input=True
+    )
+    weight_ui = mo.ui.number(
+        100_000, 600_000, step=1000, value=start["weight_lb"], label="Weight (lb)"
+    )
+    area_ui = mo.ui.number(
+        1000,
+        8000,
+        step=10,
+        value=start["wing_area_ft2"] or airplane.area_ft2,
+        label="Wing area (ft²)",
+    )
+    sweep_ui = mo.ui.slider(
+        0,
+        45,
+        step=0.5,
+        value=start["sweep_deg"] if start["sweep_deg"] is not None else airplane.sweep_deg,
+        label="Sweep (°)",
+        show_value=True,
+    )
+    korn_ui = mo.ui.slider(
+        0.80,
+        1.00,
+        step=0.005,
+        value=start["korn_technology_factor"] or airplane.korn_technology_factor,
+        label="Korn technology factor κ_A",
+        show_value=True,
+    )
+    tc_ui = mo.ui.slider(
+        0.06,
+        0.18,
+        step=0.005,
+        value=start["thickness_ratio"] or airplane.thickness_ratio,
+        label="Thickness ratio t/c",
+        show_value=True,
+    )
+    _law = {v: k for k, v in FUEL_LAW_OPTIONS.items()}.get(start["fuel_law"], "(d) TSFC0·√θ·(1+M)^n")
+    fuel_law_ui = mo.ui.dropdown(FUEL_LAW_OPTIONS, value=_law, label="Fuel law")
+    wave_ui = mo.ui.switch(value=bool(start["wave_drag"]), label="Wave drag")
+    ci_ui = mo.ui.text(
+        value=", ".join(f"{c:g}" for c in start["cost_index"]), label="Cost indices"
+    )
+    isa_ui = mo.ui.number(-40, 40, step=1, value=start["isa_dev_c"], label="ISA deviation (°C)")
+    reserve_ui = mo.ui.number(
+        0, 0.5, step=0.01, value=start["reserve_fraction"], label="Reserve fraction"
+    )
+    return (
+        altitude_ui,
+        area_ui,
+        ci_ui,
+        engine_ui,
+        fuel_law_ui,
+        isa_ui,
+        korn_ui,
+        reserve_ui,
+        sweep_ui,
+        tc_ui,
+        wave_ui,
+        weight_ui,
+    )
+
+
+@app.cell
+def _(
+    aircraft_error,
+    aircraft_file,
+    aircraft_ui,
+    altitude_ui,
+    area_ui,
+    ci_ui,
+    engine_ui,
+    fuel_law_ui,
+    isa_ui,
+    korn_ui,
+    reserve_ui,
+    sweep_ui,
+    tc_ui,
+    wave_ui,
+    weight_ui,
+):
+    mo.vstack(
+        [
+            mo.hstack([aircraft_ui, aircraft_file, engine_ui, fuel_law_ui, wave_ui], wrap=True),
+            mo.hstack([altitude_ui, weight_ui, area_ui, isa_ui, reserve_ui], wrap=True),
+            mo.hstack([sweep_ui, korn_ui, tc_ui, ci_ui], wrap=True),
+            mo.callout(aircraft_error, kind="danger") if aircraft_error else mo.md(""),
+        ]
+    )
+    return
+
+
+@app.cell
+def _(
+    aircraft_name,
+    altitude_ui,
+    area_ui,
+    ci_ui,
+    engine_ui,
+    fuel_law_ui,
+    isa_ui,
+    korn_ui,
+    reserve_ui,
+    sweep_ui,
+    tc_ui,
+    wave_ui,
+    weight_ui,
+):
+    inputs = {
+        "aircraft": aircraft_name,
+        "engine": engine_ui.value,
+        "altitude_ft": float(altitude_ui.value) * 100.0,
+        "weight_lb": weight_ui.value,
+        "wing_area_ft2": area_ui.value,
+        "sweep_deg": sweep_ui.value,
+        "korn_technology_factor": korn_ui.value,
+        "thickness_ratio": tc_ui.value,
+        "fuel_law": fuel_law_ui.value,
+        "wave_drag": wave_ui.value,
+        "cost_index": ci_ui.value,
+        "isa_dev_c": isa_ui.value,
+        "reserve_fraction": reserve_ui.value,
+    }
+    return (inputs,)
+
+
+@app.cell
+def _(inputs):
+    _t0 = time.perf_counter()
+    try:
+        for _name, _value in inputs.items():
+            if _value is None:
+                raise ValueError(f"{_name}: enter a value")
+        view = views.compute_view(inputs)
+        specs = views.cruise_specs(view)
+        charts = {name: vega_chart(spec) for name, spec in specs.items()}
+        error = None
+    except ValueError as _error:
+        view, charts, error = None, {}, str(_error)
+    compute_ms = (time.perf_counter() - _t0) * 1000.0
+    return charts, compute_ms, error, view
+
+
+@app.cell
+def _(charts, compute_ms, error, view):
+    mo.stop(error is not None, mo.callout(mo.md(f"**Invalid input:** {error}"), kind="danger"))
+    _t0 = time.perf_counter()
+    picked = set(charts["sar"].value) | set(charts["range"].value)
+    tables = mo.Html(
+        f"<style>{views.TABLE_CSS}</style>"
+        + views.html_table(view.table, views.POINT_COLUMNS, "points", "Operating points", picked)
+        + views.html_table(
+            view.delta, views.DELTA_COLUMNS, "wave-delta", "With / without wave drag", picked
+        )
+        + views.html_table(
+            view.fuel_laws, views.FUEL_LAW_COLUMNS, "fuel-laws", "MRC by fuel law (Table 4)"
+        )
+    )
+    total_ms = compute_ms + (time.perf_counter() - _t0) * 1000.0
+    mo.vstack(
+        [
+            mo.md(f"**{view.description}**"),
+            mo.Html(f'<p id="status-line"><small>{status_line(total_ms)}</small></p>'),
+            tables,
+        ]
+    )
+    return (picked,)
+
+
+@app.cell
+def _(picked, view):
+    mo.stop(view is None or not picked)
+    _rows = view.table.filter(pl.col("point_id").is_in(sorted(picked)))
+    mo.vstack(
+        [
+            mo.md("**Selected point(s)** — double-click the chart to clear"),
+            mo.ui.table(_rows.drop("cost_index"), selection=None, show_download=False),
+        ]
+    )
+    return
+
+
+@app.cell
+def _(charts, error):
+    mo.stop(error is not None)
+    mo.vstack(
+        [
+            mo.hstack([charts["sar"], charts["range"]], wrap=True),
+            mo.hstack([charts["drag"], charts["thrust"]], wrap=True),
+            mo.hstack([charts["econ"]], wrap=True),
+        ]
+    )
+    return
+
+
+@app.cell
+def _(cli_error, mode, start):
+    # Script mode: `python notebooks/explorer.py --altitude-ft 35000 …` prints the tables.
+    if mode == "script" and not cli_error:
+        try:
+            _view = views.compute_view(start)
+        except ValueError as _error:
+            print(f"error: {_error}", file=sys.stderr)
+            sys.exit(2)
+        if "json" in dict(mo.cli_args()):
+            print(json.dumps(_view.table.to_dicts(), default=str))
+        else:
+            print(script_report(_view))
+    return
+
+
+if __name__ == "__main__":
+    app.run()

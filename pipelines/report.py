@@ -1,0 +1,1103 @@
+"""Cruise tables, altair charts and self-contained HTML reports.
+
+One place for what the explorer (`notebooks/explorer.py`), the sweep browser
+(`notebooks/sweeps.py`) and `mrc report` show, so the three agree to the digit:
+
+- `compute_view(inputs)` solves one condition (with and without wave drag, the user's cost
+  indices, an M_ECON-vs-CI curve, a 200-point Mach curve and a Table-4-style fuel-law
+  comparison) and returns polars tables; `cruise_specs(view)` the Vega-Lite charts.
+- `html_table` / `text_table` render a table (non-converged values as "—"); every HTML cell
+  carries `data-field` and the full-precision `data-value`.
+- `point_report` / `sweep_report` write one HTML file with the charts as inline SVG rendered by
+  vl-convert: it needs no JavaScript and no network, so it renders the same in any browser, in
+  a mail client or printed to PDF.
+"""
+
+import functools
+import html
+import json
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import altair as alt
+import numpy as np
+import polars as pl
+
+from mrc_core import cruise_points, load_aircraft, mach_curve
+
+DEFAULT_INPUTS = {
+    "aircraft": "reference",
+    "engine": "hbpr",
+    "altitude_ft": 33000.0,
+    "weight_lb": 400000.0,
+    "wing_area_ft2": None,
+    "sweep_deg": None,
+    "korn_technology_factor": None,
+    "thickness_ratio": None,
+    "fuel_law": "d",
+    "wave_drag": True,
+    "isa_dev_c": 0.0,
+    "fuel_lb": None,
+    "reserve_fraction": 0.10,
+    "cost_index": (0.0, 50.0, 100.0),
+}
+MACH_GRID = np.linspace(0.5, 0.95, 200)
+CI_GRID = np.linspace(0.0, 500.0, 26)
+FUEL_LAWS = ("a", "b", "c", "d")
+POINT_LABELS = {"mrc": "MRC", "lrc": "LRC", "econ": "ECON", "md": "M_MD", "max_level": "max level"}
+
+# (field, header, format) of the cruise tables
+POINT_COLUMNS = (
+    ("mach", "Mach", "{:.4f}"),
+    ("tas_kt", "TAS kt", "{:.1f}"),
+    ("sar_nm_per_1000lb", "SAR nm/1000 lb", "{:.2f}"),
+    ("range_nm", "range nm", "{:,.0f}"),
+    ("fuel_flow_lb_per_h", "fuel flow lb/h", "{:,.0f}"),
+    ("cl", "C_L", "{:.4f}"),
+    ("cd", "C_D", "{:.5f}"),
+    ("wave_drag_fraction", "C_Dw/C_D", "{:.2%}"),
+    ("mach_cr", "M_CR", "{:.4f}"),
+    ("mach_dd", "M_DD", "{:.4f}"),
+    ("thrust_margin_lb", "thrust margin lb", "{:,.0f}"),
+)
+DELTA_COLUMNS = (
+    ("mach_with", "Mach with C_Dw", "{:.4f}"),
+    ("mach_without", "Mach without", "{:.4f}"),
+    ("mach_delta_pct", "ΔMach %", "{:+.2f}"),
+    ("range_with", "range with nm", "{:,.0f}"),
+    ("range_without", "range without nm", "{:,.0f}"),
+    ("range_delta_pct", "Δrange %", "{:+.2f}"),
+    ("sar_with", "SAR with", "{:.2f}"),
+    ("sar_without", "SAR without", "{:.2f}"),
+    ("sar_delta_pct", "ΔSAR %", "{:+.2f}"),
+)
+FUEL_LAW_COLUMNS = (
+    ("range_without", "MRC range, no wave drag nm", "{:,.0f}"),
+    ("range_with", "MRC range, with wave drag nm", "{:,.0f}"),
+    ("range_delta_pct", "Δrange %", "{:+.2f}"),
+    ("mach_without", "M_MRC, no wave drag", "{:.4f}"),
+    ("mach_with", "M_MRC, with wave drag", "{:.4f}"),
+    ("mach_delta_pct", "ΔM_MRC %", "{:+.2f}"),
+)
+FLAG_COLUMNS = ("converged", "thrust_feasible", "above_mmo")
+
+
+def solver_inputs(inputs: dict) -> dict:
+    """`cruise_points` keyword arguments (no cost index) from an explorer/CLI input dict."""
+    merged = {**DEFAULT_INPUTS, **inputs}
+    merged.pop("cost_index")
+    return merged
+
+
+def cost_indices(inputs: dict) -> np.ndarray:
+    """The user's cost indices as a float array (ValueError if empty or not numbers)."""
+    values = inputs.get("cost_index", DEFAULT_INPUTS["cost_index"])
+    if isinstance(values, str):
+        values = parse_cost_indices(values)
+    array = np.atleast_1d(np.asarray(values, dtype=float))
+    if array.size == 0:
+        raise ValueError("cost_index: give at least one cost index (e.g. 0, 50, 100)")
+    return array
+
+
+def parse_cost_indices(text: str) -> list[float]:
+    """'0, 50 100' → [0.0, 50.0, 100.0]; ValueError naming the bad entry."""
+    items = [item for item in text.replace(",", " ").split() if item]
+    values = []
+    for item in items:
+        try:
+            values.append(float(item))
+        except ValueError:
+            raise ValueError(f"cost_index = {item!r} is not a number") from None
+    if not values:
+        raise ValueError("cost_index: give at least one cost index (e.g. 0, 50, 100)")
+    return values
+
+
+@dataclass(frozen=True)
+class CruiseView:
+    """Everything shown for one flight condition."""
+
+    inputs: dict
+    description: str
+    mmo: float
+    table: pl.DataFrame  # one row per operating point, current wave-drag setting
+    delta: pl.DataFrame  # with / without wave drag, per operating point
+    fuel_laws: pl.DataFrame  # Table 4: MRC per fuel law, with / without wave drag
+    curve: pl.DataFrame  # fields along Mach, both wave-drag models (column `model`)
+    econ_curve: pl.DataFrame  # M_ECON etc. against cost index, both models
+    elapsed_ms: float
+
+
+def _row(fields: dict, index) -> dict:
+    row = {}
+    for name, values in fields.items():
+        value = np.asarray(values)[index].item()
+        row[name] = value
+    return row
+
+
+def _pct(new, old):
+    if new is None or old is None or not (math.isfinite(new) and math.isfinite(old)) or old == 0:
+        return float("nan")
+    return 100.0 * (new - old) / old
+
+
+def cached_aircraft(name_or_path):
+    """`load_aircraft`, re-read only when the file changes (TOML parsing costs milliseconds)."""
+    text = str(name_or_path)
+    path = Path(text)
+    stamp = path.stat().st_mtime_ns if path.exists() else None
+    return _load_aircraft(text, stamp)
+
+
+@functools.lru_cache(maxsize=32)
+def _load_aircraft(text: str, stamp):
+    return load_aircraft(text)
+
+
+def compute_view(inputs: dict, mach_grid=MACH_GRID) -> CruiseView:
+    """Solve one condition for the explorer/report; ValueError on invalid inputs."""
+    start = time.perf_counter()
+    kwargs = solver_inputs(inputs)
+    user_ci = cost_indices(inputs)
+    wave_now = kwargs.pop("wave_drag")
+    if not isinstance(wave_now, bool | np.bool_):
+        raise ValueError(f"wave_drag = {wave_now!r} must be true or false")
+    wave_now = bool(wave_now)
+    shown = dict(kwargs)
+    aircraft = cached_aircraft(kwargs["aircraft"])
+    kwargs["aircraft"] = aircraft
+    kwargs["engine"] = aircraft.engine(kwargs["engine"])
+    ci = np.concatenate([user_ci, CI_GRID])
+    both = np.array([True, False])[:, None]  # row 0: with wave drag, row 1: without
+    result = cruise_points(cost_index=ci, wave_drag=both, **kwargs)
+    now = 0 if wave_now else 1
+    keys, labels, rows, deltas = [], [], [], []
+    order = [("mrc", None), ("lrc", None)]
+    order += [("econ", j) for j in range(user_ci.size)]
+    order += [("md", None), ("max_level", None)]
+    for point, j in order:
+        col = 0 if j is None else j
+        fields = result.points[point]
+        key = point if j is None else f"econ_{user_ci[j]:g}"
+        label = POINT_LABELS[point] + ("" if j is None else f" CI {user_ci[j]:g}")
+        current = _row(fields, (now, col))
+        with_w, without = _row(fields, (0, col)), _row(fields, (1, col))
+        rows.append(
+            {"point_id": key, "point": label, "cost_index": None if j is None else user_ci[j]}
+            | current
+        )
+        deltas.append(
+            {
+                "point_id": key,
+                "point": label,
+                "mach_with": with_w["mach"],
+                "mach_without": without["mach"],
+                "mach_delta_pct": _pct(with_w["mach"], without["mach"]),
+                "range_with": with_w["range_nm"],
+                "range_without": without["range_nm"],
+                "range_delta_pct": _pct(with_w["range_nm"], without["range_nm"]),
+                "sar_with": with_w["sar_nm_per_1000lb"],
+                "sar_without": without["sar_nm_per_1000lb"],
+                "sar_delta_pct": _pct(with_w["sar_nm_per_1000lb"], without["sar_nm_per_1000lb"]),
+            }
+        )
+        keys.append(key)
+        labels.append(label)
+    table = pl.DataFrame(rows, infer_schema_length=None)
+    delta = pl.DataFrame(deltas, infer_schema_length=None)
+
+    econ = result.points["econ"]
+    n = user_ci.size
+    econ_curve = pl.concat(
+        [
+            pl.DataFrame(
+                {
+                    "cost_index": CI_GRID,
+                    "model": model,
+                    "mach": np.asarray(econ["mach"])[w, n:],
+                    "tas_kt": np.asarray(econ["tas_kt"])[w, n:],
+                    "range_nm": np.asarray(econ["range_nm"])[w, n:],
+                    "fuel_flow_lb_per_h": np.asarray(econ["fuel_flow_lb_per_h"])[w, n:],
+                }
+            )
+            for w, model in ((0, "with wave drag"), (1, "without wave drag"))
+        ]
+    )
+
+    law_rows = []
+    for law in FUEL_LAWS:
+        if law == kwargs["fuel_law"]:
+            mrc = {k: np.asarray(v)[:, 0] for k, v in result.points["mrc"].items()}
+        else:
+            mrc = cruise_points(
+                points=("mrc",), wave_drag=both[:, 0], **(kwargs | {"fuel_law": law})
+            ).points["mrc"]
+        mw, mo_ = float(mrc["mach"][0]), float(mrc["mach"][1])
+        rw, ro = float(mrc["range_nm"][0]), float(mrc["range_nm"][1])
+        law_rows.append(
+            {
+                "point_id": f"law_{law}",
+                "point": f"fuel law ({law})",
+                "range_without": ro,
+                "range_with": rw,
+                "range_delta_pct": _pct(rw, ro),
+                "mach_without": mo_,
+                "mach_with": mw,
+                "mach_delta_pct": _pct(mw, mo_),
+            }
+        )
+    fuel_laws = pl.DataFrame(law_rows)
+
+    curves = []
+    for wave, model in ((True, "with wave drag"), (False, "without wave drag")):
+        fields = mach_curve(mach=mach_grid, wave_drag=wave, **kwargs)
+        frame = {k: np.asarray(v, dtype=float) for k, v in fields.items() if k not in FLAG_COLUMNS}
+        frame.pop("iterations", None)
+        curves.append(pl.DataFrame(frame).with_columns(model=pl.lit(model)))
+    curve = pl.concat(curves)
+
+    cond = result.conditions
+    description = (
+        f"{aircraft.name} / {cond.engine.name.upper()} ×{cond.engines_operating}, "
+        f"FL{kwargs['altitude_ft'] / 100:.0f} ({kwargs['altitude_ft']:,.0f} ft) "
+        f"ISA{kwargs['isa_dev_c']:+g} °C, W = {kwargs['weight_lb']:,.0f} lb, "
+        f"fuel law ({kwargs['fuel_law']}), {'with' if wave_now else 'without'} wave drag, "
+        f"CI {', '.join(f'{c:g}' for c in user_ci)}"
+    )
+    elapsed = (time.perf_counter() - start) * 1000.0
+    return CruiseView(
+        inputs={**shown, "wave_drag": wave_now, "cost_index": [float(c) for c in user_ci]},
+        description=description,
+        mmo=float(aircraft.mmo),
+        table=table,
+        delta=delta,
+        fuel_laws=fuel_laws,
+        curve=curve,
+        econ_curve=econ_curve,
+        elapsed_ms=elapsed,
+    )
+
+
+def warm_up() -> float:
+    """Compile/load the solver kernel and build the chart templates once (seconds)."""
+    start = time.perf_counter()
+    view = compute_view({})
+    cruise_specs(view)
+    html_table(view.table, POINT_COLUMNS, "warm-up")
+    return time.perf_counter() - start
+
+
+# ---------------------------------------------------------------------------------- formatting
+
+
+def format_value(value, pattern: str = "{:.4g}") -> str:
+    if value is None:
+        return "—"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float) and not math.isfinite(value):
+        return "—"
+    if isinstance(value, int | float):
+        text = pattern.format(value)
+        if text.startswith("-") and not any(ch in "123456789" for ch in text):
+            text = text[1:]  # "-0" → "0"
+        return text
+    return str(value)
+
+
+def _flags(row: dict) -> str:
+    if "converged" not in row:
+        return ""
+    if not row["converged"]:
+        return "not converged"
+    notes = []
+    if row.get("thrust_feasible") is False and row.get("point_id") != "max_level":
+        notes.append("thrust-limited")
+    if row.get("above_mmo"):
+        notes.append("above M_MO")
+    return ", ".join(notes) or "ok"
+
+
+def table_rows(df: pl.DataFrame, columns) -> tuple[list[str], list[list[str]]]:
+    """Header and formatted cells (first column the row label, last the flags if present)."""
+    flags = "converged" in df.columns
+    header = ["point"] + [label for _, label, _ in columns] + (["status"] if flags else [])
+    body = []
+    for row in df.iter_rows(named=True):
+        cells = [str(row["point"])]
+        dead = flags and not row["converged"]
+        for name, _, pattern in columns:
+            cells.append("—" if dead else format_value(row[name], pattern))
+        if flags:
+            cells.append(_flags(row))
+        body.append(cells)
+    return header, body
+
+
+def text_table(df: pl.DataFrame, columns) -> str:
+    """A fixed-width text table (script mode)."""
+    header, body = table_rows(df, columns)
+    rows = [header, *body]
+    widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
+    lines = [
+        "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths)))
+        for r in rows
+    ]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def _data_value(value) -> str:
+    if value is None:
+        return "nan"
+    if isinstance(value, float):
+        return repr(value) if math.isfinite(value) else "nan"
+    return html.escape(str(value))
+
+
+def html_table(
+    df: pl.DataFrame,
+    columns,
+    table_id: str,
+    caption: str = "",
+    selected: set[str] | None = None,
+    key: str = "point_id",
+    label: str = "point",
+) -> str:
+    """An HTML table; cells carry data-field / data-value, rows data-point (the key)."""
+    flags = "converged" in df.columns
+    selected = selected or set()
+    out = [f'<table class="mrc-table" id="{table_id}" data-table="{table_id}">']
+    if caption:
+        out.append(f"<caption>{html.escape(caption)}</caption>")
+    heads = [label] + [h for _, h, _ in columns] + (["status"] if flags else [])
+    out.append("<thead><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in heads) + "</tr></thead>")
+    out.append("<tbody>")
+    for row in df.iter_rows(named=True):
+        point_key = html.escape(str(row.get(key, row.get(label))))
+        dead = flags and not row["converged"]
+        classes = []
+        if point_key in selected:
+            classes.append("selected")
+        if dead:
+            classes.append("not-converged")
+        cls = f' class="{" ".join(classes)}"' if classes else ""
+        cells = [f'<th scope="row" data-field="{label}">{html.escape(str(row[label]))}</th>']
+        for name, _, pattern in columns:
+            value = row[name]
+            text = "—" if dead else format_value(value, pattern)
+            shown = "nan" if dead else _data_value(value)
+            cells.append(f'<td data-field="{name}" data-value="{shown}">{html.escape(text)}</td>')
+        if flags:
+            status = _flags(row)
+            bad = " flag" if status != "ok" else ""
+            cells.append(f'<td data-field="status" class="status{bad}">{html.escape(status)}</td>')
+        out.append(f'<tr data-point="{point_key}"{cls}>' + "".join(cells) + "</tr>")
+    out.append("</tbody></table>")
+    return "".join(out)
+
+
+TABLE_CSS = """
+.mrc-table{border-collapse:collapse;font:13px/1.35 system-ui,sans-serif;margin:.4em 0 1.2em}
+.mrc-table caption{text-align:left;font-weight:600;padding:.2em 0}
+.mrc-table th,.mrc-table td{border-bottom:1px solid #ddd;padding:.2em .55em;text-align:right;
+  white-space:nowrap}
+.mrc-table th[scope=row]{text-align:left}
+.mrc-table thead th{border-bottom:2px solid #888;background:#f4f4f4}
+.mrc-table tr.selected{background:#fff3bf}
+.mrc-table tr.not-converged td{color:#999}
+.mrc-table td.flag{color:#b00020;font-weight:600}
+"""
+
+
+# -------------------------------------------------------------------------------------- charts
+#
+# Altair builds and validates its Python object tree slowly (~50 ms a layered chart), too slow
+# for the explorer's 100 ms budget. So each chart's *structure* is built once with named data
+# sources and cached as a Vega-Lite dict; an update only swaps in the `datasets` (a few ms).
+
+MODEL_DOMAIN = ["with wave drag", "without wave drag"]
+MODEL_COLORS = {"domain": MODEL_DOMAIN, "range": ["#1f77b4", "#9e9e9e"]}
+MACH_AXIS = {"domain": [0.5, 0.95]}
+SELECTION = "pick"  # click an operating point (MRC, LRC, ECON…) to highlight its table row
+
+
+def _records(df: pl.DataFrame) -> list[dict]:
+    """JSON-safe rows (NaN → null, so the browser's JSON parser accepts them)."""
+    floats = [c for c, t in df.schema.items() if t.is_float()]
+    return df.with_columns(pl.col(floats).fill_nan(None)).to_dicts()
+
+
+def _named(name: str):
+    return alt.Chart(alt.Data(name=name))
+
+
+def _mmo_layer():
+    return (
+        _named("mmo")
+        .mark_rule(color="#d62728", strokeDash=[5, 3])
+        .encode(x="mach:Q", tooltip=[alt.Tooltip("label:N", title="limit")])
+    )
+
+
+def _point_tooltips():
+    return [
+        alt.Tooltip("point:N"),
+        alt.Tooltip("mach:Q", format=".4f"),
+        alt.Tooltip("tas_kt:Q", title="TAS kt", format=".1f"),
+        alt.Tooltip("sar_nm_per_1000lb:Q", title="SAR nm/1000 lb", format=".2f"),
+        alt.Tooltip("range_nm:Q", title="range nm", format=",.0f"),
+        alt.Tooltip("fuel_flow_lb_per_h:Q", title="fuel flow lb/h", format=",.0f"),
+        alt.Tooltip("thrust_margin_lb:Q", title="thrust margin lb", format=",.0f"),
+    ]
+
+
+@functools.cache
+def _template_vs_mach(field: str, title: str) -> dict:
+    selection = alt.selection_point(
+        name=SELECTION, fields=["point_id"], on="click", clear="dblclick"
+    )
+    lines = _named("curve").mark_line().encode(
+        x=alt.X("mach:Q", title="Mach", scale=alt.Scale(**MACH_AXIS)),
+        y=alt.Y(f"{field}:Q", title=title, scale=alt.Scale(zero=False)),
+        color=alt.Color("model:N", scale=alt.Scale(**MODEL_COLORS), title=None),
+        strokeDash=alt.StrokeDash("model:N", legend=None),
+        tooltip=[
+            alt.Tooltip("model:N"),
+            alt.Tooltip("mach:Q", format=".4f"),
+            alt.Tooltip("sar_nm_per_1000lb:Q", title="SAR nm/1000 lb", format=".2f"),
+            alt.Tooltip("range_nm:Q", title="range nm", format=",.0f"),
+            alt.Tooltip("cd_wave:Q", title="C_Dw", format=".5f"),
+        ],
+    )
+    marks = _named("markers").encode(x="mach:Q", y=f"{field}:Q", tooltip=_point_tooltips())
+    dots = (
+        marks.mark_point(filled=True, color="black", cursor="pointer")
+        .encode(
+            opacity=alt.condition(selection, alt.value(1.0), alt.value(0.4)),
+            size=alt.condition(selection, alt.value(150), alt.value(70)),
+        )
+        .add_params(selection)
+    )
+    labels = marks.mark_text(align="left", dx=6, dy=-8, fontSize=11).encode(text="point:N")
+    chart = (lines + _mmo_layer() + dots + labels).properties(
+        title=f"{title} against Mach (click a point)", width=430, height=260
+    )
+    return chart.to_dict(validate=False)
+
+
+@functools.cache
+def _template_drag(model: str) -> dict:
+    order = ["parasitic", "induced", "wave"]
+    area = _named("drag").mark_area(opacity=0.85).encode(
+        x=alt.X("mach:Q", title="Mach", scale=alt.Scale(**MACH_AXIS)),
+        y=alt.Y("counts:Q", stack="zero", title="drag counts (C_D × 10⁴)"),
+        color=alt.Color(
+            "component:N",
+            sort=order,
+            scale=alt.Scale(domain=order, range=["#8c9eff", "#80cbc4", "#ef5350"]),
+            title="drag",
+        ),
+        order=alt.Order("rank:Q"),
+        tooltip=[
+            alt.Tooltip("mach:Q", format=".4f"),
+            alt.Tooltip("component:N"),
+            alt.Tooltip("counts:Q", format=".1f"),
+            alt.Tooltip("total:Q", title="total counts", format=".1f"),
+        ],
+    )
+    chart = (area + _mmo_layer()).properties(
+        title=f"Drag breakdown against Mach ({model})", width=430, height=260
+    )
+    return chart.to_dict(validate=False)
+
+
+@functools.cache
+def _template_thrust(model: str) -> dict:
+    lines = _named("forces").mark_line().encode(
+        x=alt.X("mach:Q", title="Mach", scale=alt.Scale(**MACH_AXIS)),
+        y=alt.Y("lb:Q", title="lb", scale=alt.Scale(zero=False)),
+        color=alt.Color("force:N", title=None),
+        tooltip=[
+            alt.Tooltip("force:N"),
+            alt.Tooltip("mach:Q", format=".4f"),
+            alt.Tooltip("lb:Q", format=",.0f"),
+        ],
+    )
+    top = _named("top").mark_point(filled=True, size=90, color="black").encode(
+        x="mach:Q",
+        y="drag_lb:Q",
+        tooltip=[
+            alt.Tooltip("point:N"),
+            alt.Tooltip("mach:Q", format=".4f"),
+            alt.Tooltip("drag_lb:Q", title="drag lb", format=",.0f"),
+        ],
+    )
+    chart = (lines + _mmo_layer() + top).properties(
+        title=f"Thrust available (MCT) and drag ({model})", width=430, height=260
+    )
+    return chart.to_dict(validate=False)
+
+
+@functools.cache
+def _template_econ() -> dict:
+    lines = _named("econ_curve").mark_line().encode(
+        x=alt.X("cost_index:Q", title="cost index (100 lb/h)"),
+        y=alt.Y("mach:Q", title="M_ECON", scale=alt.Scale(zero=False)),
+        color=alt.Color("model:N", scale=alt.Scale(**MODEL_COLORS), title=None),
+        strokeDash=alt.StrokeDash("model:N", legend=None),
+        tooltip=[
+            alt.Tooltip("model:N"),
+            alt.Tooltip("cost_index:Q", format=".0f"),
+            alt.Tooltip("mach:Q", format=".4f"),
+            alt.Tooltip("range_nm:Q", title="range nm", format=",.0f"),
+        ],
+    )
+    dots = _named("econ_points").mark_point(filled=True, size=80, color="black").encode(
+        x="cost_index:Q",
+        y="mach:Q",
+        tooltip=[
+            alt.Tooltip("point:N"),
+            alt.Tooltip("mach:Q", format=".4f"),
+            alt.Tooltip("range_nm:Q", title="range nm", format=",.0f"),
+        ],
+    )
+    chart = (lines + dots).properties(title="M_ECON against cost index", width=430, height=260)
+    return chart.to_dict(validate=False)
+
+
+def _spec(template: dict, **datasets) -> dict:
+    return {**template, "datasets": {k: _records(v) for k, v in datasets.items()}}
+
+
+def _current_model(view: CruiseView) -> str:
+    return MODEL_DOMAIN[0] if view.inputs["wave_drag"] else MODEL_DOMAIN[1]
+
+
+def markers(view: CruiseView) -> pl.DataFrame:
+    """The converged operating points drawn (and selectable) on the SAR and range charts."""
+    return view.table.filter(pl.col("converged")).select(
+        "point_id",
+        "point",
+        "mach",
+        "tas_kt",
+        "sar_nm_per_1000lb",
+        "range_nm",
+        "fuel_flow_lb_per_h",
+        "drag_lb",
+        "thrust_margin_lb",
+    )
+
+
+def _mmo(view: CruiseView) -> pl.DataFrame:
+    return pl.DataFrame({"mach": [view.mmo], "label": [f"M_MO {view.mmo:g}"]})
+
+
+def sar_spec(view: CruiseView) -> dict:
+    curve = view.curve.select("mach", "model", "sar_nm_per_1000lb", "range_nm", "cd_wave")
+    template = _template_vs_mach("sar_nm_per_1000lb", "SAR nm/1000 lb")
+    return _spec(template, curve=curve, markers=markers(view), mmo=_mmo(view))
+
+
+def range_spec(view: CruiseView) -> dict:
+    curve = view.curve.select("mach", "model", "sar_nm_per_1000lb", "range_nm", "cd_wave")
+    template = _template_vs_mach("range_nm", "range nm")
+    return _spec(template, curve=curve, markers=markers(view), mmo=_mmo(view))
+
+
+def drag_spec(view: CruiseView) -> dict:
+    model = _current_model(view)
+    frame = view.curve.filter(pl.col("model") == model)
+    parts = (("cd_parasitic", "parasitic"), ("cd_induced", "induced"), ("cd_wave", "wave"))
+    drag = pl.concat(
+        [
+            frame.select(
+                "mach",
+                pl.lit(label).alias("component"),
+                pl.lit(rank).alias("rank"),
+                (pl.col(col) * 1e4).alias("counts"),
+                (pl.col("cd") * 1e4).alias("total"),
+            )
+            for rank, (col, label) in enumerate(parts)
+        ]
+    )
+    return _spec(_template_drag(model), drag=drag, mmo=_mmo(view))
+
+
+def thrust_spec(view: CruiseView) -> dict:
+    model = _current_model(view)
+    frame = view.curve.filter(pl.col("model") == model)
+    forces = pl.concat(
+        [
+            frame.select("mach", pl.lit(label).alias("force"), pl.col(col).alias("lb"))
+            for col, label in (("thrust_available_lb", "thrust available (MCT)"), ("drag_lb", "drag"))
+        ]
+    )
+    top = view.table.filter((pl.col("point_id") == "max_level") & pl.col("converged"))
+    return _spec(
+        _template_thrust(model),
+        forces=forces,
+        top=top.select("point", "mach", "drag_lb"),
+        mmo=_mmo(view),
+    )
+
+
+def econ_spec(view: CruiseView) -> dict:
+    chosen = view.table.filter(pl.col("cost_index").is_not_null() & pl.col("converged"))
+    return _spec(
+        _template_econ(),
+        econ_curve=view.econ_curve,
+        econ_points=chosen.select("point", "cost_index", "mach", "range_nm"),
+    )
+
+
+def cruise_specs(view: CruiseView) -> dict[str, dict]:
+    """The explorer's five charts as Vega-Lite dicts (name → spec)."""
+    return {
+        "sar": sar_spec(view),
+        "range": range_spec(view),
+        "drag": drag_spec(view),
+        "thrust": thrust_spec(view),
+        "econ": econ_spec(view),
+    }
+
+
+# ------------------------------------------------------------------------------------- reports
+
+
+def chart_svg(spec) -> str:
+    """A chart (Vega-Lite dict or altair chart) as inline SVG, rendered by vl-convert."""
+    import vl_convert
+
+    if not isinstance(spec, dict):
+        spec = spec.to_dict()
+    svg = vl_convert.vegalite_to_svg(spec)
+    if svg.startswith("<?xml"):
+        svg = svg.split("?>", 1)[1]
+    return svg
+
+
+def _page(title: str, body: list[str]) -> str:
+    css = TABLE_CSS + """
+body{font:14px/1.45 system-ui,sans-serif;margin:1.5em 2em;color:#222;max-width:1500px}
+h1{font-size:1.5em}h2{font-size:1.2em;margin-top:1.6em;border-bottom:1px solid #ccc}
+.charts{display:flex;flex-wrap:wrap;gap:1em}.chart{border:1px solid #eee;padding:.3em}
+pre{background:#f7f7f7;padding:.6em;overflow:auto;font-size:12px}
+.note{color:#555}
+"""
+    return (
+        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+        f"<title>{html.escape(title)}</title><style>{css}</style></head><body>"
+        + "\n".join(body)
+        + "</body></html>\n"
+    )
+
+
+def _charts_block(charts: dict) -> str:
+    parts = [
+        f'<figure class="chart" data-chart="{name}">{chart_svg(chart)}</figure>'
+        for name, chart in charts.items()
+    ]
+    return '<div class="charts">' + "".join(parts) + "</div>"
+
+
+def _inputs_table(inputs: dict) -> str:
+    rows = "".join(
+        f"<tr><th scope='row'>{html.escape(k)}</th><td data-field='{html.escape(k)}'>"
+        f"{html.escape('default' if v is None else str(v))}</td></tr>"
+        for k, v in inputs.items()
+    )
+    return f'<table class="mrc-table" id="inputs"><tbody>{rows}</tbody></table>'
+
+
+def point_report_html(inputs: dict) -> str:
+    """The HTML of `mrc report --point`: inputs, cruise tables, charts, diagnostics."""
+    view = compute_view(inputs)
+    diag = view.table.filter(~pl.col("converged") | ~pl.col("thrust_feasible") | pl.col("above_mmo"))
+    body = [
+        "<h1>Cruise performance at one condition</h1>",
+        f"<p class='note'>{html.escape(view.description)}</p>",
+        "<h2>Inputs</h2>",
+        _inputs_table(view.inputs),
+        "<h2>Operating points</h2>",
+        html_table(view.table, POINT_COLUMNS, "points", "MRC, LRC, ECON, M_MD and max level"),
+        html_table(view.delta, DELTA_COLUMNS, "wave-delta", "With / without wave drag"),
+        html_table(view.fuel_laws, FUEL_LAW_COLUMNS, "fuel-laws", "MRC by fuel law (Table 4)"),
+        "<h2>Charts</h2>",
+        _charts_block(cruise_specs(view)),
+        "<h2>Solver diagnostics</h2>",
+        f"<p>{diag.height} of {view.table.height} operating points are not converged, "
+        "thrust-limited or above M_MO.</p>",
+    ]
+    if diag.height:
+        body.append(html_table(diag, POINT_COLUMNS[:1], "diagnostics"))
+    return _page("mrc point report", body)
+
+
+def write_point_report(inputs: dict, out: str | Path) -> Path:
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(point_report_html(inputs), encoding="utf-8")
+    return out
+
+
+# ------------------------------------------------------------------------------- sweep datasets
+
+AXES = ("altitude_ft", "weight_lb", "wing_area_ft2", "sweep_deg", "engine", "bpr", "fuel_law")
+SWEEP_POINTS = ("mrc", "lrc", "max_level")
+REFERENCE_AXIS_VALUES = {
+    "altitude_ft": 33000.0,
+    "weight_lb": 400000.0,
+    "wing_area_ft2": 3100.0,
+    "sweep_deg": 35.0,
+}
+BEST_COLUMNS = (
+    ("altitude_ft", "altitude ft", "{:,.0f}"),
+    ("weight_lb", "weight lb", "{:,.0f}"),
+    ("wing_area_ft2", "wing area ft²", "{:,.0f}"),
+    ("sweep_deg", "sweep °", "{:.1f}"),
+    ("engine", "engine", "{}"),
+    ("fuel_law", "fuel law", "{}"),
+    ("wave_drag", "wave drag", "{}"),
+    ("mrc_mach", "M_MRC", "{:.4f}"),
+    ("mrc_range_nm", "MRC range nm", "{:,.0f}"),
+    ("mrc_sar_nm_per_1000lb", "MRC SAR", "{:.2f}"),
+    ("lrc_mach", "M_LRC", "{:.4f}"),
+    ("max_level_mach", "max level Mach", "{:.4f}"),
+)
+
+
+@dataclass(frozen=True)
+class SweepDataset:
+    """A `mrc sweep` output folder, read lazily."""
+
+    path: Path
+    points: pl.LazyFrame
+    econ: pl.LazyFrame | None
+    manifest: dict
+    schema_names: tuple[str, ...]
+
+    @property
+    def columns(self) -> list[str]:
+        return self.points.collect_schema().names()
+
+    def axes(self) -> list[str]:
+        names = self.columns
+        return [a for a in (*AXES, "wave_drag") if a in names]
+
+    def axis_values(self, axis: str) -> list:
+        values = self.points.select(pl.col(axis).unique().sort()).collect()[axis].to_list()
+        return values
+
+
+def _schemas():
+    try:
+        from pipelines import schemas
+    except ImportError:
+        return None
+    return schemas
+
+
+def _validate(frame: pl.LazyFrame, kind: str, sample_rows: int = 100_000) -> pl.LazyFrame:
+    """Validate against `pipelines.schemas` (points/econ): the columns and dtypes of the whole
+    (lazy) dataset, and the data checks on its first `sample_rows` rows, so opening a
+    10-million-row study stays fast."""
+    schemas = _schemas()
+    if schemas is None:
+        return frame
+    names = frame.collect_schema().names()
+    schema = (schemas.points_schema if kind == "point" else schemas.econ_schema)(names)
+    try:
+        schema.validate(frame)
+        schema.validate(frame.head(sample_rows).collect(), lazy=True)
+    except Exception as error:  # pandera SchemaError(s): report as bad input
+        raise ValueError(f"dataset fails the {kind}s schema: {error}") from None
+    return frame
+
+
+def open_dataset(path: str | Path) -> SweepDataset:
+    """Open DIR/points (hive-partitioned parquet), DIR/econ and DIR/manifest.json lazily."""
+    path = Path(path)
+    points_dir = path / "points"
+    if not points_dir.is_dir() or not any(points_dir.rglob("*.parquet")):
+        raise ValueError(f"{path}: not a sweep dataset (no parquet files under {points_dir})")
+    points = pl.scan_parquet(points_dir / "**" / "*.parquet", hive_partitioning=True)
+    points = _validate(points, "point")
+    econ = None
+    econ_dir = path / "econ"
+    if econ_dir.is_dir() and any(econ_dir.rglob("*.parquet")):
+        econ = _validate(
+            pl.scan_parquet(econ_dir / "**" / "*.parquet", hive_partitioning=True), "econ"
+        )
+    manifest_path = path / "manifest.json"
+    manifest = {}
+    if manifest_path.exists():
+        try:
+            manifest = json.loads(manifest_path.read_text())
+        except json.JSONDecodeError as error:
+            raise ValueError(f"{manifest_path}: not valid JSON ({error})") from None
+    names = ("points_schema", "econ_schema") if _schemas() is not None else ()
+    return SweepDataset(path, points, econ, manifest, names)
+
+
+def filter_frame(frame: pl.LazyFrame, selection: dict) -> pl.LazyFrame:
+    """Keep rows whose axis values are in `selection[axis]` (a list; empty/None = all)."""
+    for axis, values in selection.items():
+        if values:
+            frame = frame.filter(pl.col(axis).is_in(list(values)))
+    return frame
+
+
+def pinned_values(ds: SweepDataset, free: tuple[str, ...]) -> dict:
+    """For every axis not in `free`, one value: the reference's when swept, else the first."""
+    pinned = {}
+    for axis in ds.axes():
+        if axis in free:
+            continue
+        values = ds.axis_values(axis)
+        if axis == "wave_drag" and True in values:
+            pinned[axis] = True
+        elif axis in REFERENCE_AXIS_VALUES and values:
+            ref = REFERENCE_AXIS_VALUES[axis]
+            pinned[axis] = min(values, key=lambda v: abs(v - ref))
+        elif values:
+            pinned[axis] = values[0]
+    return pinned
+
+
+def best_designs(frame: pl.LazyFrame, n: int = 10, by: str = "mrc_range_nm") -> pl.DataFrame:
+    """The n converged design points with the largest `by`."""
+    return (
+        frame.filter(pl.col("mrc_converged") & pl.col(by).is_not_nan())
+        .sort([by, "point_id"], descending=[True, False])
+        .head(n)
+        .collect()
+    )
+
+
+def heatmap_chart(frame: pl.LazyFrame, x="altitude_ft", y="weight_lb", value="mrc_range_nm"):
+    data = frame.group_by(x, y).agg(pl.col(value).mean()).collect()
+    return (
+        alt.Chart(data)
+        .mark_rect()
+        .encode(
+            x=alt.X(f"{x}:O", title=x),
+            y=alt.Y(f"{y}:O", title=y, sort="descending"),
+            color=alt.Color(f"{value}:Q", title=value, scale=alt.Scale(scheme="viridis")),
+            tooltip=[f"{x}:O", f"{y}:O", alt.Tooltip(f"{value}:Q", format=",.4g")],
+        )
+        .properties(title=f"{value} over {x} × {y}", width=380, height=260)
+    )
+
+
+def variation_chart(frame: pl.LazyFrame, axis: str):
+    """Paper-style variation plot (Figures 5, 7, 10, 11, 13): M_MRC and range against an axis."""
+    data = (
+        frame.group_by(axis, "wave_drag")
+        .agg(pl.col("mrc_mach").mean(), pl.col("mrc_range_nm").mean())
+        .sort(axis)
+        .collect()
+        .with_columns(
+            model=pl.when(pl.col("wave_drag"))
+            .then(pl.lit("with wave drag"))
+            .otherwise(pl.lit("without wave drag"))
+        )
+    )
+    base = alt.Chart(data).encode(
+        x=alt.X(f"{axis}:Q", title=axis, scale=alt.Scale(zero=False)),
+        color=alt.Color("model:N", scale=MODEL_COLORS, title=None),
+        tooltip=[
+            f"{axis}:Q",
+            "model:N",
+            alt.Tooltip("mrc_mach:Q", format=".4f"),
+            alt.Tooltip("mrc_range_nm:Q", format=",.0f"),
+        ],
+    )
+    mach = base.mark_line(point=True).encode(
+        y=alt.Y("mrc_mach:Q", title="M_MRC", scale=alt.Scale(zero=False))
+    )
+    rng = base.mark_line(point=True, strokeDash=[4, 2]).encode(
+        y=alt.Y("mrc_range_nm:Q", title="MRC range nm", scale=alt.Scale(zero=False))
+    )
+    return (
+        alt.layer(mach, rng)
+        .resolve_scale(y="independent")
+        .properties(title=f"M_MRC (solid) and range (dashed) against {axis}", width=380, height=240)
+    )
+
+
+def drag_breakdown_chart(frame: pl.LazyFrame, axis: str):
+    """Figures 9 and 12: MRC drag counts by component against an axis (with wave drag)."""
+    data = (
+        frame.filter(pl.col("wave_drag"))
+        .group_by(axis)
+        .agg(
+            (pl.col("mrc_cd_parasitic").mean() * 1e4).alias("parasitic"),
+            (pl.col("mrc_cd_induced").mean() * 1e4).alias("induced"),
+            (pl.col("mrc_cd_wave").mean() * 1e4).alias("wave"),
+        )
+        .collect()
+        .unpivot(index=axis, variable_name="component", value_name="counts")
+    )
+    return (
+        alt.Chart(data)
+        .mark_bar()
+        .encode(
+            x=alt.X(f"{axis}:O", title=axis),
+            y=alt.Y("counts:Q", stack="zero", title="MRC drag counts"),
+            color=alt.Color("component:N", sort=["parasitic", "induced", "wave"]),
+            tooltip=[f"{axis}:O", "component:N", alt.Tooltip("counts:Q", format=".1f")],
+        )
+        .properties(title=f"MRC drag breakdown against {axis}", width=380, height=240)
+    )
+
+
+def sweep_summary(frame: pl.LazyFrame) -> pl.DataFrame:
+    """Counts of design points and solver diagnostics per engine, fuel law and wave drag."""
+    keys = [k for k in ("engine", "fuel_law", "wave_drag") if k in frame.collect_schema().names()]
+    return (
+        frame.group_by(keys)
+        .agg(
+            pl.len().alias("points"),
+            (~pl.col("mrc_converged")).sum().alias("mrc_not_converged"),
+            (~pl.col("lrc_converged")).sum().alias("lrc_not_converged"),
+            (~pl.col("mrc_thrust_feasible") & pl.col("mrc_converged")).sum().alias("mrc_thrust_limited"),
+            pl.col("mrc_above_mmo").sum().alias("mrc_above_mmo"),
+            pl.col("mrc_range_nm").max().alias("max_mrc_range_nm"),
+        )
+        .sort(keys)
+        .collect()
+    )
+
+
+def _generic_columns(df: pl.DataFrame, skip=()):
+    out = []
+    for name, dtype in df.schema.items():
+        if name in skip:
+            continue
+        if dtype.is_float():
+            pattern = "{:.4f}" if "mach" in name else "{:,.4g}"
+        elif dtype.is_integer():
+            pattern = "{:,}"
+        else:
+            pattern = "{}"
+        out.append((name, name, pattern))
+    return tuple(out)
+
+
+def _labelled(df: pl.DataFrame, key="point_id") -> pl.DataFrame:
+    return df.with_columns(pl.col(key).cast(pl.String).alias("point"))
+
+
+def sweep_report_html(path: str | Path, top: int = 15, diag_rows: int = 50) -> str:
+    """The HTML of `mrc report DIR`: inputs, summary, best designs, charts, diagnostics."""
+    ds = open_dataset(path)
+    frame = ds.points
+    total = frame.select(pl.len()).collect().item()
+    summary = sweep_summary(frame)
+    best = _labelled(best_designs(frame, top))
+    body = [
+        "<h1>Cruise sweep report</h1>",
+        f"<p class='note'>{html.escape(str(ds.path))}: {total:,} design points; schemas: "
+        f"{', '.join(ds.schema_names) or 'pipelines.schemas not available'}.</p>",
+        "<h2>Inputs</h2>",
+        f"<pre>{html.escape(json.dumps(ds.manifest, indent=2, default=str))}</pre>",
+    ]
+    axis_rows = [
+        {"point": axis, "values": ", ".join(format_value(v, "{:g}") for v in ds.axis_values(axis))}
+        for axis in ds.axes()
+    ]
+    body.append(
+        html_table(
+            pl.DataFrame(axis_rows), (("values", "values", "{}"),), "axes", "Axes", label="point"
+        )
+    )
+    body += [
+        "<h2>Summary</h2>",
+        html_table(
+            summary.with_columns(
+                point=pl.concat_str(
+                    [pl.col(c).cast(pl.String) for c in summary.columns[:3]], separator=" / "
+                )
+            ),
+            _generic_columns(summary),
+            "summary",
+            "Design points and diagnostics by engine / fuel law / wave drag",
+            key="point",
+        ),
+        "<h2>Best designs (largest MRC range)</h2>",
+        html_table(best, BEST_COLUMNS, "best", f"Top {top} by MRC range"),
+    ]
+    charts = {}
+    pinned = pinned_values(ds, ("altitude_ft", "weight_lb"))
+    hm = filter_frame(frame, {k: [v] for k, v in pinned.items()})
+    charts["heatmap"] = heatmap_chart(hm)
+    for axis in ("altitude_ft", "weight_lb", "wing_area_ft2", "sweep_deg", "bpr"):
+        if axis in ds.columns and len(ds.axis_values(axis)) > 1:
+            fixed = pinned_values(ds, (axis, "wave_drag"))
+            sub = filter_frame(frame, {k: [v] for k, v in fixed.items()})
+            charts[f"variation_{axis}"] = variation_chart(sub, axis)
+            if axis in ("weight_lb", "sweep_deg"):
+                charts[f"drag_{axis}"] = drag_breakdown_chart(sub, axis)
+    body += [
+        "<h2>Charts</h2>",
+        "<p class='note'>Heat map and variation plots hold the other axes at "
+        + html.escape(", ".join(f"{k} = {v}" for k, v in pinned.items()))
+        + " (the reference value where swept).</p>",
+        _charts_block(charts),
+    ]
+    if ds.econ is not None and best.height:
+        best_id = best["point_id"][0]
+        econ = (
+            ds.econ.filter(pl.col("point_id") == best_id)
+            .sort("cost_index")
+            .collect()
+            .with_columns(point=pl.format("CI {}", pl.col("cost_index")))
+        )
+        cols = tuple(
+            (f"econ_{f}", h, p)
+            for f, h, p in POINT_COLUMNS
+            if f"econ_{f}" in econ.columns
+        )
+        body += [
+            "<h2>ECON of the best design</h2>",
+            html_table(econ, cols, "econ", f"ECON by cost index, design point {best_id}", key="point"),
+        ]
+    bad = frame.filter(
+        ~pl.col("mrc_converged") | ~pl.col("lrc_converged") | ~pl.col("max_level_converged")
+    )
+    limited = frame.filter(pl.col("mrc_converged") & ~pl.col("mrc_thrust_feasible"))
+    n_bad = bad.select(pl.len()).collect().item()
+    n_lim = limited.select(pl.len()).collect().item()
+    diag_cols = [c for c in (*AXES, "wave_drag") if c in ds.columns]
+    flags = ["mrc_converged", "lrc_converged", "max_level_converged", "mrc_thrust_feasible"]
+    body += [
+        "<h2>Solver diagnostics</h2>",
+        f"<p id='diag-counts' data-not-converged='{n_bad}' data-thrust-limited='{n_lim}'>"
+        f"{n_bad:,} design points have a non-converged MRC, LRC or max-level point "
+        "(no root with M ≤ 0.999; max level is often NaN without wave drag, where thrust exceeds "
+        f"drag up to that bound); {n_lim:,} have an MRC that MCT cannot sustain.</p>",
+    ]
+    for name, sub in (("not-converged", bad), ("thrust-limited", limited)):
+        rows = _labelled(sub.select("point_id", *diag_cols, *flags).head(diag_rows).collect())
+        if rows.height:
+            body.append(
+                html_table(
+                    rows,
+                    _generic_columns(rows, skip=("point", "point_id")),
+                    name,
+                    f"{name} (first {diag_rows})",
+                )
+            )
+    return _page("mrc sweep report", body)
+
+
+def write_sweep_report(path: str | Path, out: str | Path) -> Path:
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(sweep_report_html(path), encoding="utf-8")
+    return out

@@ -1,0 +1,204 @@
+"""pandera (`pandera.polars`) schemas of a sweep's input frame and its two output tables.
+
+Importable so that notebooks and other tools validate what they read::
+
+    import polars as pl
+    from pipelines.schemas import points_schema, econ_schema
+    df = pl.read_parquet("DIR/points/**/*.parquet", hive_partitioning=True)
+    points_schema(df.columns).validate(df)   # a DataFrame: dtypes *and* data checks
+
+(`validate` of a LazyFrame checks the schema only; collect first, or set
+`PANDERA_VALIDATION_DEPTH=SCHEMA_AND_DATA`, to run the data checks.)
+
+Dataset layout written by `mrc sweep SPEC.toml --out DIR` (others depend on these names):
+
+`DIR/points/engine=<name>/fuel_law=<law>/part-NNNNNN.parquet` — one row per design point:
+  - `point_id` (int64): the point's index in the full factorial order of the non-CI axes, outermost
+    first: engine, fuel_law, wave_drag, sweep_deg, wing_area_ft2, weight_lb, altitude_ft (the
+    last varies fastest; each axis in the order its values are listed in the spec).
+  - inputs: `altitude_ft`, `weight_lb`, `wing_area_ft2`, `sweep_deg` (float64), `engine` (str),
+    `bpr` (float64), `fuel_law` (str), `wave_drag` (bool), and the fixed inputs `isa_dev_c`,
+    `reserve_fraction`, `fuel_lb`, `korn_technology_factor`, `thickness_ratio` (float64),
+    `engines_operating` (int64).
+  - outputs: `mrc_<field>`, `lrc_<field>`, `max_level_<field>` for every field of
+    `mrc_core.cruise.POINT_FIELDS`: mach, tas_kt, sar_nm_per_1000lb, range_nm,
+    fuel_flow_lb_per_h, cl, cd, cd_parasitic, cd_induced, cd_wave, wave_drag_fraction, mach_cr,
+    mach_dd, drag_lb, thrust_available_lb, thrust_margin_lb (float64, null where the solve did
+    not converge), thrust_feasible, above_mmo, converged (bool), iterations (int64).
+    The spec's optional `columns` list keeps a subset of the outputs; inputs are always kept.
+`DIR/econ/engine=<name>/fuel_law=<law>/part-NNNNNN.parquet` — tidy, one row per (point, CI):
+  `point_id`, `cost_index` (float64), `engine`, `fuel_law` (the partition keys, also stored in
+  the file) and `econ_<field>` for every field of POINT_FIELDS. Written only when the spec has a
+  `cost_index` axis. Part NNNNNN of econ holds the ECON rows of part NNNNNN of points.
+`DIR/manifest.json` — spec, spec hash, package version, row counts, timing, per-chunk status.
+
+Partition columns are stored in the files as well as in the path, so one part file read alone
+is complete; polars (`hive_partitioning=True`) and pyarrow (`partitioning="hive"`) read both.
+"""
+
+import numpy as np
+import pandera.polars as pa
+import polars as pl
+
+from mrc_core.cruise import (
+    ALTITUDE_RANGE_FT,
+    AREA_RANGE_FT2,
+    COST_INDEX_MAX,
+    POINT_FIELDS,
+    SWEEP_RANGE_DEG,
+    WEIGHT_RANGE_LB,
+)
+from mrc_core.fuel import FUEL_LAWS
+
+PARTITION_KEYS = ("engine", "fuel_law")
+# Factorial order of the non-CI axes, outermost first (point_id = C-order index).
+AXIS_ORDER = ("engine", "fuel_law", "wave_drag", "sweep_deg", "wing_area_ft2", "weight_lb", "altitude_ft")
+NUMERIC_AXES = ("altitude_ft", "weight_lb", "wing_area_ft2", "sweep_deg")
+FIXED_FLOAT_COLUMNS = (
+    "isa_dev_c",
+    "reserve_fraction",
+    "fuel_lb",
+    "korn_technology_factor",
+    "thickness_ratio",
+)
+FIXED_COLUMNS = FIXED_FLOAT_COLUMNS + ("engines_operating",)
+INPUT_COLUMNS = (
+    "point_id",
+    "altitude_ft",
+    "weight_lb",
+    "wing_area_ft2",
+    "sweep_deg",
+    "engine",
+    "bpr",
+    "fuel_law",
+    "wave_drag",
+) + FIXED_COLUMNS
+POINT_OUTPUTS = ("mrc", "lrc", "max_level")
+BOOL_FIELDS = ("thrust_feasible", "above_mmo", "converged")
+INT_FIELDS = ("iterations",)
+OUTPUT_COLUMNS = tuple(f"{pt}_{f}" for pt in POINT_OUTPUTS for f in POINT_FIELDS)
+ECON_KEYS = ("point_id", "cost_index", "engine", "fuel_law")
+ECON_COLUMNS = tuple(f"econ_{f}" for f in POINT_FIELDS)
+ALL_OUTPUTS = OUTPUT_COLUMNS + ECON_COLUMNS
+
+
+def field_of(column: str) -> str:
+    """`mrc_range_nm` → `range_nm` (the POINT_FIELDS name of an output column)."""
+    for prefix in ("max_level_", "mrc_", "lrc_", "econ_"):
+        if column.startswith(prefix):
+            return column[len(prefix) :]
+    raise ValueError(f"{column!r} is not an output column")
+
+
+def output_dtype(column: str):
+    name = field_of(column)
+    if name in BOOL_FIELDS:
+        return pl.Boolean
+    if name in INT_FIELDS:
+        return pl.Int64
+    return pl.Float64
+
+
+def _output_column(column: str) -> pa.Column:
+    name = field_of(column)
+    dtype = output_dtype(column)
+    if dtype is pl.Boolean:
+        return pa.Column(dtype, nullable=False)
+    if dtype is pl.Int64:
+        return pa.Column(dtype, pa.Check.ge(0), nullable=False)
+    checks = []
+    # Data checks on the headline columns only (each check is a pass over the chunk).
+    if name == "mach":
+        checks = [pa.Check.in_range(0.0, 1.0, include_min=False)]
+    elif name in ("range_nm", "sar_nm_per_1000lb"):
+        checks = [pa.Check.gt(0.0)]
+    return pa.Column(dtype, checks, nullable=True)
+
+
+def _input_columns(spec=None) -> dict[str, pa.Column]:
+    """Input columns; with a spec, each axis column is also checked against the spec's values."""
+
+    def allowed(name):
+        if spec is None:
+            return []
+        return [pa.Check.isin(list(spec.axis_values(name)))]
+
+    ranges = {
+        "altitude_ft": ALTITUDE_RANGE_FT,
+        "weight_lb": WEIGHT_RANGE_LB,
+        "wing_area_ft2": AREA_RANGE_FT2,
+        "sweep_deg": SWEEP_RANGE_DEG,
+    }
+    columns = {"point_id": pa.Column(pl.Int64, pa.Check.ge(0), nullable=False, unique=True)}
+    for name, (low, high) in ranges.items():
+        checks = [pa.Check.in_range(low, high)] + allowed(name)
+        columns[name] = pa.Column(pl.Float64, checks, nullable=False)
+    columns["engine"] = pa.Column(pl.String, allowed("engine"), nullable=False)
+    columns["bpr"] = pa.Column(pl.Float64, pa.Check.ge(0.0), nullable=False)
+    fuel_checks = [pa.Check.isin(list(FUEL_LAWS))] + allowed("fuel_law")
+    columns["fuel_law"] = pa.Column(pl.String, fuel_checks, nullable=False)
+    columns["wave_drag"] = pa.Column(pl.Boolean, allowed("wave_drag"), nullable=False)
+    for name in FIXED_FLOAT_COLUMNS:
+        columns[name] = pa.Column(pl.Float64, nullable=False)
+    columns["engines_operating"] = pa.Column(pl.Int64, pa.Check.ge(1), nullable=False)
+    return columns
+
+
+def input_schema(spec=None) -> pa.DataFrameSchema:
+    """The spec-derived input frame: one row per design point, the axis and fixed columns."""
+    return pa.DataFrameSchema(_input_columns(spec), strict=True, name="sweep_inputs")
+
+
+def points_schema(columns=None, spec=None) -> pa.DataFrameSchema:
+    """The `DIR/points/` table. `columns`: the output columns present (default: all)."""
+    outputs = OUTPUT_COLUMNS if columns is None else [c for c in columns if c in OUTPUT_COLUMNS]
+    schema = _input_columns(spec)
+    schema.update({c: _output_column(c) for c in outputs})
+    return pa.DataFrameSchema(schema, strict=True, name="sweep_points")
+
+
+def econ_schema(columns=None, spec=None) -> pa.DataFrameSchema:
+    """The `DIR/econ/` table, unique on (point_id, cost_index)."""
+    outputs = ECON_COLUMNS if columns is None else [c for c in columns if c in ECON_COLUMNS]
+    ci_checks = [pa.Check.in_range(0.0, COST_INDEX_MAX)]
+    if spec is not None:
+        ci_checks.append(pa.Check.isin(list(spec.cost_index)))
+    inputs = _input_columns(spec)
+    schema = {
+        "point_id": pa.Column(pl.Int64, pa.Check.ge(0), nullable=False),
+        "cost_index": pa.Column(pl.Float64, ci_checks, nullable=False),
+        "engine": inputs["engine"],
+        "fuel_law": inputs["fuel_law"],
+    }
+    schema.update({c: _output_column(c) for c in outputs})
+    return pa.DataFrameSchema(
+        schema, strict=True, unique=["point_id", "cost_index"], name="sweep_econ"
+    )
+
+
+def numpy_dtype(column: str):
+    """numpy dtype of a points/econ column as the sweep produces it."""
+    if column in ("engine", "fuel_law"):
+        return np.dtype(object)
+    if column == "wave_drag":
+        return np.dtype(bool)
+    if column in ("point_id", "engines_operating"):
+        return np.dtype(np.int64)
+    if column in ALL_OUTPUTS:
+        return {pl.Boolean: np.dtype(bool), pl.Int64: np.dtype(np.int64)}.get(
+            output_dtype(column), np.dtype(np.float64)
+        )
+    return np.dtype(np.float64)
+
+
+__all__ = [
+    "ALL_OUTPUTS",
+    "AXIS_ORDER",
+    "ECON_COLUMNS",
+    "INPUT_COLUMNS",
+    "OUTPUT_COLUMNS",
+    "PARTITION_KEYS",
+    "econ_schema",
+    "input_schema",
+    "points_schema",
+]

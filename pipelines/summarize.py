@@ -1,0 +1,115 @@
+"""`mrc summarize DIR`: the best design per group by range and by SAR, with lazy polars queries.
+
+Only the needed columns of `DIR/points/` are scanned (projection and predicate pushdown into the
+parquet files, streaming engine), so a dataset larger than memory is summarised without being
+loaded.
+"""
+
+import json
+from pathlib import Path
+
+import polars as pl
+
+from .schemas import AXIS_ORDER, POINT_OUTPUTS
+from .spec import did_you_mean
+from .sweep import POINTS_DIR, SweepError, read_manifest
+
+METRICS = {"range": "range_nm", "sar": "sar_nm_per_1000lb"}
+DESIGN_COLUMNS = ("point_id",) + tuple(reversed(AXIS_ORDER)) + ("bpr",)
+
+
+def scan_points(out) -> pl.LazyFrame:
+    """A LazyFrame over a sweep's points table (hive partitions engine=/fuel_law=)."""
+    out = Path(out)
+    read_manifest(out)  # refuses a directory that is not a sweep
+    root = out / POINTS_DIR
+    if not any(root.rglob("*.parquet")):
+        raise SweepError(f"{out} has no committed points yet")
+    return pl.scan_parquet(root / "**" / "*.parquet", hive_partitioning=True)
+
+
+def best_designs(
+    out, by=("engine", "fuel_law"), point: str = "mrc", feasible: bool = False
+) -> pl.DataFrame:
+    """Per group of `by`: the design with the largest `<point>_range_nm` and the largest SAR.
+
+    Points whose solve did not converge are ignored; with `feasible`, so are those without thrust
+    for the speed (`thrust_feasible`) or above M_MO.
+    """
+    if point not in POINT_OUTPUTS:
+        raise ValueError(f"--point = {point!r} is not one of: {', '.join(POINT_OUTPUTS)}")
+    lf = scan_points(out)
+    names = lf.collect_schema().names()
+    by = [b for b in by if b]
+    for column in by:
+        if column not in names:
+            raise ValueError(
+                f"--by column {column!r} is not in the dataset{did_you_mean(column, names)}; "
+                f"group by input columns such as {', '.join(DESIGN_COLUMNS[1:])}"
+            )
+    mach = f"{point}_mach"
+    needed = [f"{point}_{field}" for field in METRICS.values()] + [f"{point}_converged"]
+    missing = [c for c in needed if c not in names]
+    if missing:
+        raise ValueError(
+            f"{out} has no column {missing[0]!r} (the spec's `columns` left it out); "
+            "summarize needs the range, SAR and converged columns of the chosen --point"
+        )
+    keep = [c for c in DESIGN_COLUMNS if c in names and c not in by]
+    if mach in names:
+        keep.append(mach)
+    condition = pl.col(f"{point}_converged")
+    if feasible:
+        for flag, want in (("thrust_feasible", True), ("above_mmo", False)):
+            column = f"{point}_{flag}"
+            if column not in names:
+                raise ValueError(f"--feasible needs the column {column!r}, not in {out}")
+            condition &= pl.col(column) == want
+    frames = []
+    for label, field in METRICS.items():
+        metric = f"{point}_{field}"
+        others = [c for c in needed[:2] if c != metric]
+        cols = keep + [metric] + others
+        query = (
+            lf.filter(condition & pl.col(metric).is_not_null())
+            .select(by + cols)
+            .group_by(by)
+            .agg(pl.col(cols).top_k_by(metric, 1).first())
+            .with_columns(pl.lit(label).alias("best_by"))
+        )
+        frames.append(query)
+    result = pl.concat(frames, how="diagonal").collect(engine="streaming")
+    order = by + ["best_by"] + [c for c in result.columns if c not in by and c != "best_by"]
+    return result.select(order).sort(by + ["best_by"], descending=[False] * len(by) + [False])
+
+
+def _format(value) -> str:
+    if value is None:
+        return "—"
+    if isinstance(value, float):
+        if abs(value) >= 1000:
+            return f"{value:,.1f}"
+        return f"{value:.4g}"
+    return str(value)
+
+
+def run_summarize(args) -> int:
+    by = [c.strip() for c in args.by.split(",")] if args.by else []
+    table = best_designs(args.dir, by=by, point=args.point, feasible=args.feasible)
+    if args.json:
+        print(json.dumps(table.to_dicts()))
+        return 0
+    from rich.console import Console
+    from rich.table import Table
+
+    manifest = read_manifest(args.dir)
+    title = f"best {args.point.upper()} designs in {args.dir}"
+    if manifest.get("status") != "complete":
+        title += " (sweep not complete)"
+    view = Table(title=title)
+    for column in table.columns:
+        view.add_column(column, justify="left" if table.schema[column] == pl.String else "right")
+    for row in table.iter_rows():
+        view.add_row(*(_format(v) for v in row))
+    Console().print(view)
+    return 0

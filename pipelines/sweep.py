@@ -1,0 +1,697 @@
+"""`mrc sweep`: run a factorial study chunk by chunk into a validated, resumable parquet dataset.
+
+The study's design points are numbered in full-factorial order (`schemas.AXIS_ORDER`, engine and
+fuel law outermost), so every chunk is a contiguous range of `point_id`s inside one
+(engine, fuel_law) partition. A chunk is computed, checked against the pandera schemas (on data),
+written to a hidden temporary file beside its final name and renamed into place: readers never see
+a half-written part, and a part file that exists is complete. `manifest.json` records the spec,
+its hash, the package version, row counts, timing and each chunk's status; a rerun with the same
+spec skips the chunks whose part files are present and computes the rest.
+
+Chunks run in-process, on a `dask.distributed` LocalCluster (`workers=N`) or on an existing
+cluster (`scheduler=ADDRESS`). Workers write their own parts (DIR must be on a file system every
+worker sees); only chunk numbers, paths and counts travel back to the driver.
+"""
+
+import json
+import os
+import re
+import shutil
+import sys
+import time
+import uuid
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from functools import lru_cache
+from importlib import metadata
+from pathlib import Path
+
+import numpy as np
+import polars as pl
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from mrc_core.cruise import (
+    build_model,
+    conditions,
+    cost_ratio,
+    evaluate_at_mach,
+    resolve_backend,
+    thrust_coefficients,
+)
+from mrc_core.solver import solve_econ, solve_lrc, solve_max_level, solve_min_drag, solve_mrc
+
+from . import schemas
+from .schemas import AXIS_ORDER, FIXED_COLUMNS, INPUT_COLUMNS, PARTITION_KEYS
+from .spec import Spec, SpecError, estimate_bytes, load_spec
+
+FORMAT = "mrc-sweep"
+FORMAT_VERSION = 1
+DEFAULT_CHUNK_SIZE = 262_144
+MANIFEST = "manifest.json"
+POINTS_DIR = "points"
+ECON_DIR = "econ"
+MANIFEST_INTERVAL_S = 1.0
+TMP_PATTERN = re.compile(r"^\.part-\d+\.parquet\.[0-9a-f-]+\.tmp$")
+PART_PATTERN = re.compile(r"^part-(\d+)\.parquet$")
+
+
+class SweepError(ValueError):
+    """A sweep that cannot start or continue (bad DIR, spec mismatch, too large, …)."""
+
+
+def package_version() -> str:
+    try:
+        return metadata.version("mrc")
+    except metadata.PackageNotFoundError:  # pragma: no cover - editable installs have metadata
+        from mrc_core import __version__
+
+        return __version__
+
+
+@dataclass(frozen=True)
+class Chunk:
+    index: int
+    engine: str
+    fuel_law: str
+    group: int
+    start: int  # first point_id
+    stop: int  # one past the last point_id
+
+    @property
+    def rows(self) -> int:
+        return self.stop - self.start
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A spec cut into chunks, with where each chunk's part files go."""
+
+    spec: Spec
+    out: str
+    chunk_size: int
+    backend: str
+
+    @property
+    def group_size(self) -> int:
+        return int(np.prod(self.spec.shape[2:]))
+
+    @property
+    def chunks(self) -> list[Chunk]:
+        return _chunks(self.spec.axes["engine"], self.spec.axes["fuel_law"], self.group_size, self.chunk_size)
+
+    @property
+    def width(self) -> int:
+        return max(6, len(str(max(len(self.chunks) - 1, 0))))
+
+    def relative_path(self, table: str, chunk: Chunk) -> str:
+        return (
+            f"{table}/engine={chunk.engine}/fuel_law={chunk.fuel_law}/"
+            f"part-{chunk.index:0{self.width}d}.parquet"
+        )
+
+    @property
+    def has_econ(self) -> bool:
+        return bool(self.spec.econ_columns)
+
+
+@lru_cache(maxsize=8)
+def _chunks(engines, laws, group_size, chunk_size) -> list[Chunk]:
+    chunks = []
+    group = 0
+    for engine in engines:
+        for law in laws:
+            base = group * group_size
+            for start in range(0, group_size, chunk_size):
+                stop = min(start + chunk_size, group_size)
+                chunks.append(Chunk(len(chunks), engine, law, group, base + start, base + stop))
+            group += 1
+    return chunks
+
+
+# ---------------------------------------------------------------------------------------------
+# computing one chunk
+
+
+def _solve_mrc_lrc(model, backend: str, need_lrc: bool):
+    wave = model.cond.wave
+    if backend == "numba":
+        from mrc_core.kernel import solve_mrc_lrc_econ
+
+        return solve_mrc_lrc_econ(model.params, wave, None, lrc=need_lrc)
+    roots = {"mrc": solve_mrc(model.params, wave)}
+    if need_lrc:
+        roots["lrc"] = solve_lrc(model.params, wave, roots["mrc"])
+    return roots
+
+
+def _solve_econ(model, backend: str, roots, ratio):
+    """ECON root as `cruise_points(cost_index=...)` solves it on the same backend."""
+    if backend == "numba":
+        from mrc_core.kernel import solve_mrc_lrc_econ
+
+        return solve_mrc_lrc_econ(model.params, model.cond.wave, ratio)["econ"]
+    return solve_econ(model.params, model.cond.wave, roots["mrc"], ratio)
+
+
+def _arrow(values: np.ndarray) -> pa.Array:
+    values = np.ascontiguousarray(values)
+    if values.dtype.kind == "f":
+        mask = np.isnan(values)
+        return pa.array(values, mask=mask if mask.any() else None)
+    return pa.array(values)
+
+
+def _string_column(value: str, n: int) -> pa.Array:
+    return pa.DictionaryArray.from_arrays(
+        pa.array(np.zeros(n, dtype=np.int32)), pa.array([value], pa.string())
+    ).cast(pa.string())
+
+
+def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pa.Table, pa.Table | None]:
+    """The points table (and the econ table) of one chunk, as pyarrow tables."""
+    spec = plan.spec
+    n = chunk.rows
+    ids = np.arange(chunk.start, chunk.stop, dtype=np.int64)
+    inner = AXIS_ORDER[2:]
+    index = np.unravel_index(ids - chunk.group * plan.group_size, spec.shape[2:])
+    axes = {name: np.asarray(spec.axes[name])[i] for name, i in zip(inner, index, strict=True)}
+    axes["wave_drag"] = axes["wave_drag"].astype(bool)
+    fixed = {name: spec.fixed_value(name, chunk.engine) for name in FIXED_COLUMNS}
+    cond = conditions(
+        spec.aircraft,
+        chunk.engine,
+        fuel_law=chunk.fuel_law,
+        altitude_ft=axes["altitude_ft"],
+        weight_lb=axes["weight_lb"],
+        wing_area_ft2=axes["wing_area_ft2"],
+        sweep_deg=axes["sweep_deg"],
+        wave_drag=axes["wave_drag"],
+        **fixed,
+    )
+    model = build_model(cond)
+    backend = resolve_backend(plan.backend)
+    wanted = spec.point_columns
+    need = {pt for pt in schemas.POINT_OUTPUTS if any(c.startswith(pt + "_") for c in wanted)}
+    roots = _solve_mrc_lrc(model, backend, "lrc" in need)
+    fields = {}
+    for pt in ("mrc", "lrc"):
+        if pt in need:
+            fields[pt] = evaluate_at_mach(model, roots[pt].mach, roots[pt])
+    if "max_level" in need:
+        min_drag = solve_min_drag(model.params, cond.wave)
+        top = solve_max_level(model.params, cond.wave, thrust_coefficients(model), min_drag)
+        fields["max_level"] = evaluate_at_mach(model, top.mach, top)
+
+    columns = {
+        "point_id": pa.array(ids),
+        "altitude_ft": pa.array(axes["altitude_ft"].astype(np.float64)),
+        "weight_lb": pa.array(axes["weight_lb"].astype(np.float64)),
+        "wing_area_ft2": pa.array(axes["wing_area_ft2"].astype(np.float64)),
+        "sweep_deg": pa.array(axes["sweep_deg"].astype(np.float64)),
+        "engine": _string_column(chunk.engine, n),
+        "bpr": pa.array(np.full(n, spec.bpr(chunk.engine))),
+        "fuel_law": _string_column(chunk.fuel_law, n),
+        "wave_drag": pa.array(axes["wave_drag"]),
+    }
+    for name in FIXED_COLUMNS:
+        dtype = np.int64 if name == "engines_operating" else np.float64
+        columns[name] = pa.array(np.full(n, fixed[name], dtype=dtype))
+    for column in wanted:
+        pt = "max_level" if column.startswith("max_level_") else column.split("_", 1)[0]
+        columns[column] = _arrow(fields[pt][schemas.field_of(column)])
+    points = pa.table(columns)
+
+    econ = None
+    if plan.has_econ:
+        cis = spec.cost_index
+        per_ci = []
+        for ci in cis:
+            root = _solve_econ(model, backend, roots, cost_ratio(model, ci, spec.cost_index_unit))
+            per_ci.append(evaluate_at_mach(model, root.mach, root))
+        rows = n * len(cis)
+        econ_columns = {
+            "point_id": pa.array(np.repeat(ids, len(cis))),
+            "cost_index": pa.array(np.tile(np.asarray(cis, dtype=np.float64), n)),
+            "engine": _string_column(chunk.engine, rows),
+            "fuel_law": _string_column(chunk.fuel_law, rows),
+        }
+        for column in spec.econ_columns:
+            name = schemas.field_of(column)
+            stacked = np.stack([np.asarray(f[name]) for f in per_ci], axis=1).reshape(-1)
+            econ_columns[column] = _arrow(stacked)
+        econ = pa.table(econ_columns)
+    return points, econ
+
+
+_SCHEMAS: dict = {}
+
+
+def _schemas(spec: Spec):
+    """The spec's pandera schemas, built once per process."""
+    key = spec.hash
+    if key not in _SCHEMAS:
+        _SCHEMAS.clear()
+        _SCHEMAS[key] = (
+            schemas.points_schema(spec.columns, spec),
+            schemas.econ_schema(spec.columns, spec),
+        )
+    return _SCHEMAS[key]
+
+
+def _validate(spec: Spec, table: pa.Table, which: str) -> None:
+    points_schema, econ_schema = _schemas(spec)
+    schema = points_schema if which == "points" else econ_schema
+    import pandera.errors
+
+    try:
+        schema.validate(pl.from_arrow(table), lazy=False)
+    except (pandera.errors.SchemaError, pandera.errors.SchemaErrors) as error:
+        raise RuntimeError(f"{which} chunk failed schema {schema.name}: {error}") from None
+
+
+def _write_atomic(table: pa.Table, final: Path) -> int:
+    final.parent.mkdir(parents=True, exist_ok=True)
+    tmp = final.parent / f".{final.name}.{os.getpid()}-{uuid.uuid4().hex[:12]}.tmp"
+    try:
+        pq.write_table(
+            table,
+            tmp,
+            compression="zstd",
+            use_dictionary=list(INPUT_COLUMNS[1:]) + ["cost_index"],
+            row_group_size=1 << 20,
+        )
+        size = tmp.stat().st_size
+        os.replace(tmp, final)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return size
+
+
+def run_chunk(plan: Plan, index: int) -> dict:
+    """Compute, validate and commit one chunk (the unit of work in-process and on Dask workers)."""
+    started = time.perf_counter()
+    chunk = plan.chunks[index]
+    points, econ = compute_chunk(plan, chunk)
+    _validate(plan.spec, points, "points")
+    if econ is not None:
+        _validate(plan.spec, econ, "econ")
+    out = Path(plan.out)
+    size = 0
+    if econ is not None:  # econ first: a chunk counts as committed once its points part exists
+        size += _write_atomic(econ, out / plan.relative_path(ECON_DIR, chunk))
+    size += _write_atomic(points, out / plan.relative_path(POINTS_DIR, chunk))
+    return {
+        "index": index,
+        "rows": points.num_rows,
+        "econ_rows": 0 if econ is None else econ.num_rows,
+        "bytes": size,
+        "seconds": round(time.perf_counter() - started, 4),
+        "host": os.uname().nodename,
+        "pid": os.getpid(),
+    }
+
+
+# ---------------------------------------------------------------------------------------------
+# the output directory
+
+
+def _now() -> str:
+    return datetime.now(UTC).isoformat(timespec="seconds")
+
+
+def _write_json(path: Path, data: dict) -> None:
+    tmp = path.parent / f".{path.name}.{os.getpid()}-{uuid.uuid4().hex[:12]}.tmp"
+    tmp.write_text(json.dumps(data, indent=1) + "\n")
+    os.replace(tmp, path)
+
+
+def read_manifest(out) -> dict:
+    """The manifest of a sweep DIR, or SweepError if DIR is not a readable sweep directory."""
+    out = Path(out)
+    path = out / MANIFEST
+    if not path.exists():
+        raise SweepError(f"{out} has no {MANIFEST}: it is not a sweep directory")
+    try:
+        manifest = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise SweepError(
+            f"{path} is corrupted ({error}); refusing to touch {out} — "
+            "move it away or choose another --out"
+        ) from None
+    required = ("format", "spec_hash", "layout", "chunks", "rows")
+    if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:
+        raise SweepError(f"{path} is not an `mrc sweep` manifest; refusing to touch {out}")
+    missing = [k for k in required if k not in manifest]
+    if missing:
+        raise SweepError(f"{path} is corrupted (no {missing[0]!r}); refusing to touch {out}")
+    return manifest
+
+
+def _new_manifest(plan: Plan, estimate: int) -> dict:
+    spec = plan.spec
+    return {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "spec_hash": spec.hash,
+        "spec": spec.summary(),
+        "package": {"name": "mrc", "version": package_version()},
+        "layout": {
+            "chunk_size": plan.chunk_size,
+            "n_chunks": len(plan.chunks),
+            "partition_keys": list(PARTITION_KEYS),
+            "axis_order": list(AXIS_ORDER),
+            "points_dir": POINTS_DIR,
+            "econ_dir": ECON_DIR if plan.has_econ else None,
+            "columns": list(INPUT_COLUMNS) + list(spec.point_columns),
+            "econ_columns": list(schemas.ECON_KEYS) + list(spec.econ_columns)
+            if plan.has_econ
+            else [],
+        },
+        "rows": {"points": spec.n_points, "econ": spec.n_econ_rows},
+        "estimated_bytes": estimate,
+        "status": "running",
+        "created": _now(),
+        "timing": {"runs": [], "compute_seconds": 0.0},
+        "chunks": [
+            {
+                "index": c.index,
+                "engine": c.engine,
+                "fuel_law": c.fuel_law,
+                "point_id_start": c.start,
+                "point_id_stop": c.stop,
+                "rows": c.rows,
+                "econ_rows": c.rows * len(spec.cost_index) if plan.has_econ else 0,
+                "path": plan.relative_path(POINTS_DIR, c),
+                "status": "pending",
+            }
+            for c in plan.chunks
+        ],
+    }
+
+
+def _scan_parts(out: Path, plan: Plan) -> set[int]:
+    """Indices of committed chunks; stale temporaries are removed, anything else is refused."""
+    expected = {}
+    for chunk in plan.chunks:
+        expected[plan.relative_path(POINTS_DIR, chunk)] = (chunk, "points")
+        if plan.has_econ:
+            expected[plan.relative_path(ECON_DIR, chunk)] = (chunk, "econ")
+    found: dict[int, set] = {}
+    for table in (POINTS_DIR, ECON_DIR):
+        root = out / table
+        if not root.exists():
+            continue
+        for path in sorted(root.rglob("*")):
+            if path.is_dir():
+                continue
+            rel = path.relative_to(out).as_posix()
+            if TMP_PATTERN.match(path.name):
+                path.unlink()  # left by a killed run: never visible to readers, never complete
+                continue
+            if rel not in expected:
+                raise SweepError(
+                    f"{path} was not written by this sweep; refusing to touch {out} "
+                    "(remove the file or choose another --out)"
+                )
+            chunk, which = expected[rel]
+            want = chunk.rows * (len(plan.spec.cost_index) if which == "econ" else 1)
+            try:
+                rows = pq.read_metadata(path).num_rows
+            except Exception as error:  # noqa: BLE001 - any unreadable part is corruption
+                raise SweepError(
+                    f"{path} is corrupted ({error}); refusing to continue — delete it to have "
+                    "the chunk recomputed"
+                ) from None
+            if rows != want:
+                raise SweepError(
+                    f"{path} is corrupted: {rows} rows, expected {want}; refusing to continue — "
+                    "delete it to have the chunk recomputed"
+                )
+            found.setdefault(chunk.index, set()).add(which)
+    need = {"points", "econ"} if plan.has_econ else {"points"}
+    return {i for i, kinds in found.items() if "points" in kinds and need <= kinds}
+
+
+def _free_bytes(out: Path) -> int:
+    probe = out
+    while not probe.exists():
+        probe = probe.parent
+    return shutil.disk_usage(probe).free
+
+
+def prepare(spec: Spec, out, chunk_size=None, backend="auto", force=False):
+    """Check DIR and the disk, create or reopen the manifest. Returns (plan, manifest, done)."""
+    resolve_backend(backend)  # ValueError for an unknown backend
+    out = Path(out).resolve()
+    if out.exists() and not out.is_dir():
+        raise SweepError(f"--out {out} exists and is not a directory")
+    fresh = not out.exists() or not any(out.iterdir())
+    if fresh:
+        size = chunk_size or spec.chunk_size or DEFAULT_CHUNK_SIZE
+        manifest = None
+    else:
+        if not (out / MANIFEST).exists():
+            raise SweepError(
+                f"{out} is not empty and has no {MANIFEST}: it is not a sweep directory; "
+                "refusing to overwrite it (choose another --out)"
+            )
+        manifest = read_manifest(out)
+        if manifest["spec_hash"] != spec.hash:
+            source = manifest.get("spec", {}).get("source", "another spec")
+            raise SweepError(
+                f"{out} holds a different study (spec hash {manifest['spec_hash'][:12]} from "
+                f"{source}; this spec is {spec.hash[:12]}); refusing to mix them — "
+                "choose another --out"
+            )
+        try:
+            size = int(manifest["layout"]["chunk_size"])
+        except (KeyError, TypeError, ValueError):
+            raise SweepError(f"{out / MANIFEST} is corrupted (no layout.chunk_size)") from None
+        asked = chunk_size or spec.chunk_size
+        if asked and asked != size:
+            raise SweepError(
+                f"{out} was started with chunk size {size}; resume it with that chunk size "
+                f"(or leave --chunk-size out), not {asked}"
+            )
+    plan = Plan(spec, str(out), int(size), backend)
+    if manifest is not None and len(manifest["chunks"]) != len(plan.chunks):
+        raise SweepError(f"{out / MANIFEST} is corrupted (its chunk list does not match the spec)")
+    done = set() if fresh else _scan_parts(out, plan)
+    estimate = estimate_bytes(spec)
+    remaining = int(estimate * (1.0 - len(done) / max(len(plan.chunks), 1)))
+    free = _free_bytes(out)
+    if remaining > free and not force:
+        raise SweepError(
+            f"the study has {spec.n_points:,} design points ({spec.n_econ_rows:,} ECON rows) and "
+            f"needs about {remaining / 1e9:,.1f} GB, but only {free / 1e9:,.1f} GB is free at "
+            f"{out}; shrink the axes, keep fewer `columns`, or pass --force"
+        )
+    if manifest is None:
+        out.mkdir(parents=True, exist_ok=True)
+        manifest = _new_manifest(plan, estimate)
+    for entry in manifest["chunks"]:
+        entry["status"] = "done" if entry["index"] in done else "pending"
+    manifest["status"] = "complete" if len(done) == len(plan.chunks) else "running"
+    _write_json(out / MANIFEST, manifest)
+    return plan, manifest, done
+
+
+# ---------------------------------------------------------------------------------------------
+# running
+
+
+class _Progress:
+    """A rich progress bar (rows, rows/s, ETA) on a terminal; nothing otherwise."""
+
+    def __init__(self, total: int, done: int, enabled: bool):
+        self.bar = None
+        if not enabled:
+            return
+        from rich.console import Console
+        from rich.progress import (
+            BarColumn,
+            Progress,
+            ProgressColumn,
+            TextColumn,
+            TimeElapsedColumn,
+            TimeRemainingColumn,
+        )
+        from rich.text import Text
+
+        class RowsPerSecond(ProgressColumn):
+            def render(self, task):
+                speed = task.finished_speed or task.speed
+                return Text("" if speed is None else f"{speed:,.0f} rows/s")
+
+        self.bar = Progress(
+            TextColumn("sweep"),
+            BarColumn(),
+            TextColumn("{task.completed:,}/{task.total:,} rows"),
+            RowsPerSecond(),
+            TimeElapsedColumn(),
+            TextColumn("ETA"),
+            TimeRemainingColumn(),
+            console=Console(stderr=True),
+            transient=False,
+        )
+        self.bar.start()
+        self.task = self.bar.add_task("sweep", total=total, completed=done)
+
+    def advance(self, rows: int):
+        if self.bar is not None:
+            self.bar.advance(self.task, rows)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.stop()
+
+
+def _execute_in_process(plan: Plan, pending: list[int], on_done) -> None:
+    for index in pending:
+        on_done(run_chunk(plan, index))
+
+
+def _execute_dask(plan: Plan, pending: list[int], on_done, workers=None, scheduler=None) -> None:
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError) as error:
+            raise SweepError(f"cannot reach the Dask scheduler at {scheduler} ({error})") from None
+    else:
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=None,
+            host="127.0.0.1",
+        )
+        client = Client(cluster)
+    try:
+        prefix = f"mrc-chunk-{plan.spec.hash[:12]}-{uuid.uuid4().hex[:6]}"
+        futures = [
+            client.submit(run_chunk, plan, i, key=f"{prefix}-{i}", pure=False, retries=2)
+            for i in pending
+        ]
+        for future in as_completed(futures):
+            on_done(future.result())
+            future.release()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def run_sweep(
+    spec,
+    out,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    chunk_size: int | None = None,
+    backend: str = "auto",
+    force: bool = False,
+    quiet: bool = True,
+    progress: bool | None = None,
+) -> dict:
+    """Run (or resume) a study; returns the final manifest."""
+    if not isinstance(spec, Spec):
+        spec = load_spec(spec)
+    if workers is not None and scheduler:
+        raise SweepError("give either --workers or --scheduler, not both")
+    if workers is not None and not 1 <= workers <= 1024:
+        raise SweepError(f"--workers = {workers} is outside the valid range [1, 1024]")
+    if chunk_size is not None and not 1 <= chunk_size <= 10_000_000:
+        raise SweepError(f"--chunk-size = {chunk_size} is outside the valid range [1, 10,000,000]")
+    plan, manifest, done = prepare(spec, out, chunk_size, backend, force)
+    out = Path(plan.out)
+    pending = [c.index for c in plan.chunks if c.index not in done]
+    mode = (
+        f"scheduler {scheduler}"
+        if scheduler
+        else (f"LocalCluster {workers} workers" if workers else "in-process")
+    )
+    run = {
+        "started": _now(),
+        "mode": mode,
+        "backend": resolve_backend(backend),
+        "chunks_skipped": len(done),
+        "chunks_run": 0,
+        "rows_run": 0,
+    }
+    manifest["timing"]["runs"].append(run)
+    if progress is None:
+        progress = not quiet and sys.stderr.isatty()
+    rows_done = sum(plan.chunks[i].rows for i in done)
+    bar = _Progress(spec.n_points, rows_done, progress)
+    if not quiet and not progress:
+        print(
+            f"sweep: {spec.n_points:,} points in {len(plan.chunks)} chunks, "
+            f"{len(done)} already done, {mode}",
+            file=sys.stderr,
+        )
+    started = time.perf_counter()
+    last_flush = [time.perf_counter()]
+    by_index = {entry["index"]: entry for entry in manifest["chunks"]}
+
+    def on_done(result: dict) -> None:
+        entry = by_index[result["index"]]
+        entry.update(
+            status="done",
+            seconds=result["seconds"],
+            bytes=result["bytes"],
+            host=result["host"],
+        )
+        manifest["timing"]["compute_seconds"] = round(
+            manifest["timing"]["compute_seconds"] + result["seconds"], 4
+        )
+        run["chunks_run"] += 1
+        run["rows_run"] += result["rows"]
+        bar.advance(result["rows"])
+        if time.perf_counter() - last_flush[0] >= MANIFEST_INTERVAL_S:
+            run["seconds"] = round(time.perf_counter() - started, 3)
+            _write_json(out / MANIFEST, manifest)
+            last_flush[0] = time.perf_counter()
+
+    try:
+        if pending and (workers or scheduler):
+            _execute_dask(plan, pending, on_done, workers=workers, scheduler=scheduler)
+        elif pending:
+            _execute_in_process(plan, pending, on_done)
+    finally:
+        bar.close()
+        run["finished"] = _now()
+        run["seconds"] = round(time.perf_counter() - started, 3)
+        committed = _scan_parts(out, plan)
+        for entry in manifest["chunks"]:
+            if entry["index"] in committed:
+                entry["status"] = "done"
+        complete = len(committed) == len(plan.chunks)
+        manifest["status"] = "complete" if complete else "running"
+        manifest["rows"]["points_written"] = sum(plan.chunks[i].rows for i in committed)
+        manifest["rows"]["econ_written"] = sum(
+            by_index[i]["econ_rows"] for i in committed
+        )
+        if complete:
+            manifest["bytes_on_disk"] = dataset_bytes(out)
+        run["points_per_s"] = round(run["rows_run"] / run["seconds"], 1) if run["seconds"] else None
+        _write_json(out / MANIFEST, manifest)
+    if not quiet:
+        print(
+            f"sweep: {run['rows_run']:,} points in {run['seconds']:.1f} s "
+            f"({run['points_per_s'] or 0:,.0f} points/s), {spec.n_points:,} in {out}",
+            file=sys.stderr,
+        )
+    return manifest
+
+
+def dataset_bytes(out) -> int:
+    out = Path(out)
+    return sum(p.stat().st_size for d in (POINTS_DIR, ECON_DIR) for p in (out / d).rglob("*.parquet"))
+
+
+__all__ = ["Plan", "SpecError", "SweepError", "compute_chunk", "prepare", "read_manifest", "run_sweep"]

@@ -1,0 +1,187 @@
+"""Real-browser tests (headless Debian Chromium via playwright): the explorer and the report."""
+
+import json
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import polars as pl
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+CHROMIUM = "/usr/bin/chromium"
+SHOTS = ROOT / "data" / "screenshots"
+ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+
+pytestmark = [
+    pytest.mark.browser,
+    pytest.mark.skipif(
+        not Path(CHROMIUM).exists(),
+        reason=f"{CHROMIUM} is absent (apt-get install chromium; .ci/run installs it)",
+    ),
+]
+
+
+def free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        chromium = p.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        yield chromium
+        chromium.close()
+
+
+@pytest.fixture(scope="module")
+def explorer_url():
+    port = free_port()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "marimo", "run", "notebooks/explorer.py", "--headless",
+         "--host", "127.0.0.1", "--port", str(port)],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    url = f"http://127.0.0.1:{port}/"
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        with socket.socket() as sock:
+            if sock.connect_ex(("127.0.0.1", port)) == 0:
+                break
+        time.sleep(0.2)
+    else:
+        proc.kill()
+        pytest.fail("marimo run did not start: " + (proc.stdout.read() if proc.stdout else ""))
+    yield url
+    proc.terminate()
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+
+
+def mrc_point(*args) -> dict:
+    done = subprocess.run(
+        [sys.executable, "-m", "mrc_core.cli", "point", "--json", *map(str, args)],
+        capture_output=True, text=True, timeout=300, cwd=ROOT,
+    )
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout)
+
+
+def mrc_mach_cell(page):
+    return page.locator('table#points tr[data-point="mrc"] td[data-field="mach"]')
+
+
+def wait_for_mach(page, expected: float, timeout_s: float = 60.0) -> str:
+    deadline = time.monotonic() + timeout_s
+    value = None
+    while time.monotonic() < deadline:
+        cell = mrc_mach_cell(page)
+        if cell.count():
+            value = cell.first.get_attribute("data-value")
+            if value and value != "nan" and abs(float(value) - expected) <= 1e-12 * expected:
+                return cell.first.inner_text()
+        time.sleep(0.2)
+    pytest.fail(f"MRC Mach shown {value}, expected {expected!r}")
+
+
+def test_explorer_follows_weight_and_fuel_law(browser, explorer_url):
+    page = browser.new_page(viewport={"width": 1500, "height": 2600})
+    page.goto(explorer_url)
+    mrc_mach_cell(page).first.wait_for(timeout=90_000)
+    reference = mrc_point()["mrc"]["mach"]
+    assert wait_for_mach(page, reference) == f"{reference:.4f}"
+
+    weight = page.get_by_role("spinbutton", name="Weight (lb)").first
+    weight.fill("350000")
+    weight.press("Enter")
+    expected = mrc_point("--weight-lb", 350000)["mrc"]["mach"]
+    assert wait_for_mach(page, expected) == f"{expected:.4f}"
+
+    law = page.locator("select", has=page.locator("option", has_text="TSFC_ref"))
+    law.select_option(label="(c) TSFC_ref·√θ·M^n")
+    expected = mrc_point("--weight-lb", 350000, "--fuel-law", "c")["mrc"]["mach"]
+    assert wait_for_mach(page, expected) == f"{expected:.4f}"
+
+    status = page.locator("#status-line").inner_text()
+    assert "Updated in" in status and "ms" in status
+    page.locator("marimo-vega svg, marimo-vega canvas").first.wait_for(timeout=30_000)
+    time.sleep(1.0)
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SHOTS / "explorer.png"), full_page=True)
+    if os.environ.get("MRC_UPDATE_README_SHOT"):
+        page.screenshot(path=str(ROOT / "data" / "explorer.png"), full_page=True)
+    page.close()
+
+
+def test_report_renders_offline(browser, tmp_path):
+    from test_report import cells, make_sweep
+
+    folder = make_sweep(tmp_path)
+    out = tmp_path / "report.html"
+    done = subprocess.run(
+        [sys.executable, "-m", "mrc_core.cli", "report", str(folder), "--out", str(out)],
+        capture_output=True, text=True, timeout=300, cwd=ROOT,
+    )
+    assert done.returncode == 0, done.stderr
+    context = browser.new_context(viewport={"width": 1500, "height": 1200})
+    left = []
+
+    def block(route):
+        if route.request.url.startswith("file://"):
+            route.continue_()
+        else:
+            left.append(route.request.url)
+            route.abort()
+
+    context.route("**/*", block)
+    page = context.new_page()
+    page.goto(out.as_uri())
+    page.wait_for_load_state("load")
+    charts = page.locator("figure.chart")
+    assert charts.count() >= 6
+    for i in range(charts.count()):
+        figure = charts.nth(i)
+        drawn = figure.evaluate(
+            "f => { const s = f.querySelector('svg, canvas'); if (!s) return 0;"
+            " const r = s.getBoundingClientRect();"
+            " return (r.width > 50 && r.height > 50) ? s.querySelectorAll('path, rect, text').length"
+            " : 0; }"
+        )
+        assert drawn > 5, f"chart {figure.get_attribute('data-chart')} did not draw"
+    assert left == [], f"requests left the machine: {left}"
+
+    shown = page.evaluate(
+        "() => Array.from(document.querySelectorAll('table#best tbody tr')).map(tr => ["
+        "tr.dataset.point, tr.querySelector('td[data-field=mrc_range_nm]').textContent,"
+        "tr.querySelector('td[data-field=mrc_mach]').dataset.value])"
+    )
+    data = pl.read_parquet(folder / "points" / "**" / "*.parquet", hive_partitioning=True)
+    for point_id, range_text, mach in shown:
+        row = data.filter(pl.col("point_id") == int(point_id)).row(0, named=True)
+        assert range_text == f"{row['mrc_range_nm']:,.0f}"
+        assert float(mach) == row["mrc_mach"]
+    assert len(shown) == len(cells(out.read_text(), "best")) == 15
+    SHOTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SHOTS / "report.png"), full_page=True)
+    context.close()

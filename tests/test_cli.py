@@ -1,0 +1,70 @@
+"""`mrc point` output: the table, and the JSON object of the issue."""
+
+import json
+
+import pytest
+
+from mrc_core import POINT_FIELDS, cruise_points
+
+REQUIRED = {
+    "mach",
+    "tas_kt",
+    "sar_nm_per_1000lb",
+    "range_nm",
+    "fuel_flow_lb_per_h",
+    "cl",
+    "cd",
+    "wave_drag_fraction",
+    "mach_cr",
+    "mach_dd",
+    "thrust_margin_lb",
+    "converged",
+    "iterations",
+}
+
+
+def test_point_json_has_every_operating_point_and_field(run_mrc):
+    out = run_mrc("point", "--cost-index", "100", "--mach", "0.8", "--json", check=True)
+    data = json.loads(out.stdout)
+    assert list(data) == ["mrc", "lrc", "econ", "md", "max_level", "at_mach"]
+    for point in data.values():
+        assert REQUIRED <= set(point)
+        assert set(point) == set(POINT_FIELDS)
+    assert data["mrc"]["mach"] == pytest.approx(0.778, abs=0.002)
+    assert data["mrc"]["range_nm"] == pytest.approx(5931, rel=0.005)
+    assert data["at_mach"]["mach"] == 0.8
+    assert data["mrc"]["mach"] < data["econ"]["mach"] < data["max_level"]["mach"]
+
+
+def test_point_json_equals_api(run_mrc):
+    args = ["--altitude-ft", "37000", "--weight-lb", "350000", "--engine", "uhbpr"]
+    out = run_mrc("point", *args, "--fuel-law", "c", "--no-wave-drag", "--json", check=True)
+    api = cruise_points(
+        engine="uhbpr", altitude_ft=37000, weight_lb=350000, fuel_law="c", wave_drag=False
+    ).point()
+    assert json.loads(out.stdout) == json.loads(json.dumps(api))
+
+
+def test_point_table_default_reference_case(run_mrc):
+    out = run_mrc("point", "--cost-index", "100", check=True)
+    lines = out.stdout.splitlines()
+    assert "reference / HBPR x2, 33,000 ft" in lines[0]
+    labels = [line.split()[0] for line in lines[3:]]
+    assert labels == ["MRC", "LRC", "ECON", "M_MD", "max"]
+    assert "0.7779" in lines[3]
+
+
+def test_unconverged_points_are_flagged_not_printed_as_numbers(run_mrc):
+    """Law (b) without wave drag: LRC lies beyond M 0.999, so it is flagged, with no Mach."""
+    out = run_mrc("point", "--fuel-law", "b", "--no-wave-drag", "--json", check=True)
+    lrc = json.loads(out.stdout)["lrc"]
+    assert lrc["converged"] is False and lrc["mach"] is None
+    table = run_mrc("point", "--fuel-law", "b", "--no-wave-drag", check=True).stdout
+    assert "not converged" in table and "LRC" in table.splitlines()[-1]
+
+
+def test_one_engine_inoperative_reduces_max_level_mach(run_mrc):
+    aeo = json.loads(run_mrc("point", "--json", check=True).stdout)["max_level"]
+    oei = json.loads(run_mrc("point", "--engines-operating", "1", "--json", check=True).stdout)
+    assert oei["max_level"]["mach"] is None or oei["max_level"]["mach"] < aeo["mach"]
+    assert oei["mrc"]["thrust_margin_lb"] < aeo["thrust_margin_lb"]

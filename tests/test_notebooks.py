@@ -1,0 +1,106 @@
+"""The marimo notebooks: importable logic, script mode, and `marimo check`."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from mrc_core import cruise_points
+
+ROOT = Path(__file__).resolve().parent.parent
+NOTEBOOKS = ROOT / "notebooks"
+sys.path.insert(0, str(NOTEBOOKS))
+
+import explorer  # noqa: E402
+import sweeps  # noqa: E402
+
+
+def test_marimo_check_is_clean():
+    done = subprocess.run(
+        [sys.executable, "-m", "marimo", "check", str(NOTEBOOKS)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "warning" not in (done.stdout + done.stderr).lower()
+
+
+def test_cli_inputs_parse_and_reject():
+    inputs = explorer.cli_inputs(
+        {"altitude-ft": "35000", "fuel-law": "c", "no-wave-drag": "", "cost-index": "0,80"}
+    )
+    assert inputs["altitude_ft"] == 35000.0 and inputs["fuel_law"] == "c"
+    assert inputs["wave_drag"] is False and inputs["cost_index"] == (0.0, 80.0)
+    with pytest.raises(ValueError, match="unknown option --bogus"):
+        explorer.cli_inputs({"bogus": "1"})
+    with pytest.raises(ValueError, match="not a number"):
+        explorer.cli_inputs({"weight-lb": "heavy"})
+
+
+def test_status_line_reports_budget():
+    assert "12.3 ms" in explorer.status_line(12.34) and "✓" in explorer.status_line(12.3)
+    assert "⚠" in explorer.status_line(150.0)
+
+
+def test_script_mode_prints_tables():
+    done = subprocess.run(
+        [sys.executable, str(NOTEBOOKS / "explorer.py"), "--altitude-ft", "35000",
+         "--weight-lb", "380000", "--fuel-law", "c"],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        cwd=ROOT,
+    )
+    assert done.returncode == 0, done.stderr
+    mrc = cruise_points(altitude_ft=35000, weight_lb=380000, fuel_law="c").point()["mrc"]
+    line = next(x for x in done.stdout.splitlines() if x.startswith("MRC "))
+    assert f"{mrc['mach']:.4f}" in line and f"{mrc['range_nm']:,.0f}" in line
+    assert "With / without wave drag" in done.stdout and "Table 4" in done.stdout
+    bad = subprocess.run(
+        [sys.executable, str(NOTEBOOKS / "explorer.py"), "--weight-lb", "heavy"],
+        capture_output=True, text=True, timeout=180, cwd=ROOT,
+    )
+    assert bad.returncode == 2 and bad.stderr.startswith("error: ")
+
+
+def test_update_budget_after_warm_up():
+    from pipelines import report
+
+    report.warm_up()
+    best = min(_update_ms(report, w) for w in (350e3, 360e3, 370e3, 380e3))
+    assert best < 100.0, f"an update took {best:.0f} ms"
+
+
+def _update_ms(report, weight):
+    import time
+
+    start = time.perf_counter()
+    view = report.compute_view({"weight_lb": weight})
+    specs = report.cruise_specs(view)
+    report.html_table(view.table, report.POINT_COLUMNS, "points")
+    assert len(specs) == 5
+    return (time.perf_counter() - start) * 1000.0
+
+
+def test_vega_chart_selection_value():
+    from pipelines import report
+
+    view = report.compute_view({})
+    chart = explorer.vega_chart(report.sar_spec(view))
+    assert chart.value == []
+    assert chart._convert_value({"pick": {"point_id": ["lrc"]}}) == ["lrc"]
+
+
+def test_sweep_browser_logic(tmp_path):
+    from test_report import make_sweep
+
+    folder = make_sweep(tmp_path)
+    shown = sweeps.browse(
+        folder, {"engine": ["hbpr"], "fuel_law": ["d"]}, "altitude_ft", "weight_lb",
+        "mrc_range_nm", "sweep_deg",
+    )
+    assert shown["rows"] == 24
+    assert set(shown["best"]["engine"]) == {"hbpr"}
+    assert shown["heatmap"].to_dict()["mark"]["type"] == "rect"

@@ -1,0 +1,151 @@
+"""`mrc report`: the HTML reports of one condition and of a sweep (pipelines/report.py)."""
+
+import html
+import json
+import math
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import polars as pl
+import pytest
+
+from mrc_core import cruise_points
+from pipelines import report
+
+SMALL_SPEC = """
+aircraft = "reference"
+description = "report test fixture"
+[axes]
+altitude_ft = [29000, 33000, 37000]
+weight_lb = [350000, 400000]
+sweep_deg = [30, 35]
+engine = ["hbpr", "uhbpr"]
+fuel_law = ["c", "d"]
+wave_drag = [true, false]
+cost_index = [0, 50, 100]
+"""
+
+
+def mrc(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "mrc_core.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def make_sweep(folder: Path) -> Path:
+    """A 96-point dataset written by the real `mrc sweep`."""
+    spec = folder / "small.toml"
+    spec.write_text(SMALL_SPEC)
+    out = folder / "sweep"
+    done = mrc("sweep", spec, "--out", out, "--quiet")
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+@pytest.fixture(scope="module")
+def sweep_dir(tmp_path_factory):
+    return make_sweep(tmp_path_factory.mktemp("sweep"))
+
+
+def cells(page: str, table_id: str) -> dict[str, dict[str, str]]:
+    """{row key: {field: data-value}} of one table of a report."""
+    body = page.split(f'id="{table_id}"', 1)[1].split("</table>", 1)[0]
+    rows = {}
+    for key, row in re.findall(r'<tr data-point="([^"]*)"[^>]*>(.*?)</tr>', body):
+        values = re.findall(r'<td data-field="([^"]*)" data-value="([^"]*)"', row)
+        rows[html.unescape(key)] = dict(values)
+    return rows
+
+
+def test_point_report_tables_match_cruise_points(tmp_path):
+    out = tmp_path / "point.html"
+    done = mrc("report", "--point", "--weight-lb", 350000, "--fuel-law", "c", "--out", out)
+    assert done.returncode == 0, done.stderr
+    page = out.read_text()
+    expected = cruise_points(weight_lb=350000, fuel_law="c", cost_index=50).point()
+    rows = cells(page, "points")
+    assert float(rows["mrc"]["mach"]) == pytest.approx(expected["mrc"]["mach"], rel=1e-12)
+    assert float(rows["econ_50"]["mach"]) == pytest.approx(expected["econ"]["mach"], rel=1e-12)
+    assert float(rows["lrc"]["range_nm"]) == pytest.approx(expected["lrc"]["range_nm"], rel=1e-12)
+    assert page.count("<svg") >= 5
+    assert "<script" not in page and "http://" not in page.replace("http://www.w3.org", "")
+
+
+def test_point_report_bad_input_is_one_error_line(tmp_path):
+    done = mrc("report", "--point", "--weight-lb", -3, "--out", tmp_path / "x.html")
+    assert done.returncode == 2
+    assert done.stderr.startswith("error: ") and "weight_lb" in done.stderr
+    done = mrc("report", "--out", tmp_path / "x.html")
+    assert done.returncode == 2 and "either a sweep DIR or --point" in done.stderr
+
+
+def test_sweep_report_best_designs_equal_dataset(sweep_dir, tmp_path):
+    out = tmp_path / "sweep.html"
+    done = mrc("report", sweep_dir, "--out", out)
+    assert done.returncode == 0, done.stderr
+    page = out.read_text()
+    data = pl.read_parquet(sweep_dir / "points" / "**" / "*.parquet", hive_partitioning=True)
+    best = cells(page, "best")
+    assert len(best) == 15
+    top = data.sort(["mrc_range_nm", "point_id"], descending=[True, False]).head(15)
+    assert [int(k) for k in best] == top["point_id"].to_list()
+    for row in top.iter_rows(named=True):
+        shown = best[str(row["point_id"])]
+        for field in ("mrc_mach", "mrc_range_nm", "lrc_mach", "altitude_ft", "weight_lb"):
+            assert float(shown[field]) == row[field]
+    counts = re.search(r"data-not-converged='(\d+)' data-thrust-limited='(\d+)'", page)
+    bad = data.filter(
+        ~pl.col("mrc_converged") | ~pl.col("lrc_converged") | ~pl.col("max_level_converged")
+    )
+    assert int(counts.group(1)) == bad.height
+    assert page.count("<svg") >= 6
+    econ = cells(page, "econ")
+    assert set(econ) == {"CI 0.0", "CI 50.0", "CI 100.0"}
+
+
+def test_open_dataset_validates_and_filters_lazily(sweep_dir):
+    ds = report.open_dataset(sweep_dir)
+    assert isinstance(ds.points, pl.LazyFrame)
+    assert ds.axis_values("altitude_ft") == [29000.0, 33000.0, 37000.0]
+    sub = report.filter_frame(ds.points, {"engine": ["hbpr"], "fuel_law": ["d"]}).collect()
+    assert sub.height == 24 and set(sub["engine"]) == {"hbpr"}
+    with pytest.raises(ValueError, match="not a sweep dataset"):
+        report.open_dataset(sweep_dir / "points" / "nothing")
+
+
+def test_open_dataset_rejects_a_bad_schema(sweep_dir, tmp_path):
+    bad = tmp_path / "bad"
+    part = bad / "points" / "engine=hbpr" / "fuel_law=d"
+    part.mkdir(parents=True)
+    pl.DataFrame({"point_id": [1], "mrc_mach": ["fast"]}).write_parquet(part / "p.parquet")
+    with pytest.raises(ValueError, match="schema"):
+        report.open_dataset(bad)
+
+
+def test_view_tables_and_formatting():
+    view = report.compute_view({"weight_lb": 380000.0, "cost_index": "0, 80"})
+    expected = cruise_points(weight_lb=380000.0, cost_index=80).point()
+    row = view.table.filter(pl.col("point_id") == "econ_80").row(0, named=True)
+    assert row["mach"] == pytest.approx(expected["econ"]["mach"], rel=1e-12)
+    law_d = view.fuel_laws.filter(pl.col("point_id") == "law_d").row(0, named=True)
+    assert law_d["mach_with"] == pytest.approx(expected["mrc"]["mach"], rel=1e-12)
+    # non-converged values show as "—", never as numbers
+    top = view.delta.filter(pl.col("point_id") == "max_level").row(0, named=True)
+    assert math.isnan(top["mach_without"])
+    text = report.text_table(view.delta, report.DELTA_COLUMNS)
+    assert "—" in text and "nan" not in text.lower()
+    assert report.format_value(-1e-9, "{:,.0f}") == "0"
+    specs = report.cruise_specs(view)
+    assert set(specs) == {"sar", "range", "drag", "thrust", "econ"}
+    json.dumps(specs, allow_nan=False)  # strict JSON: NaN became null
+    with pytest.raises(ValueError, match="cost_index"):
+        report.compute_view({"cost_index": "0, fast"})
+    with pytest.raises(ValueError, match="weight_lb"):
+        report.compute_view({"weight_lb": -1.0})
+    assert np.isfinite(view.elapsed_ms)

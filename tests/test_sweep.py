@@ -1,0 +1,399 @@
+"""`mrc sweep` / `mrc summarize`: rows against `mrc point --json`, specs, DIR safety, schemas."""
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import polars as pl
+import pytest
+from test_sweep_support import REPO, SMALL_SPEC, part_files, read_table, run_cli, write_spec
+
+from mrc_core.cruise import POINT_FIELDS
+from pipelines import sweep as sweep_module
+from pipelines.cli import main as pipeline_main
+from pipelines.schemas import ECON_COLUMNS, OUTPUT_COLUMNS, econ_schema, points_schema
+from pipelines.spec import load_spec
+from pipelines.summarize import best_designs
+from pipelines.sweep import run_sweep
+
+
+@pytest.fixture(scope="module")
+def small_sweep(tmp_path_factory):
+    """The 96-point SMALL_SPEC on the default backend (that of `mrc point`), 4 chunks."""
+    folder = tmp_path_factory.mktemp("small")
+    spec = write_spec(folder)
+    out = folder / "out"
+    assert pipeline_main(["sweep", str(spec), "--out", str(out), "--chunk-size", "16", "--quiet"]) == 0
+    return spec, out
+
+
+def _point_json(capsys, row: dict, cost_index: float) -> dict:
+    from mrc_core.cli import main as mrc_main
+
+    argv = [
+        "point", "--json",
+        "--altitude-ft", repr(row["altitude_ft"]),
+        "--weight-lb", repr(row["weight_lb"]),
+        "--sweep-deg", repr(row["sweep_deg"]),
+        "--wing-area-ft2", repr(row["wing_area_ft2"]),
+        "--engine", row["engine"],
+        "--fuel-law", row["fuel_law"],
+        "--isa-dev-c", repr(row["isa_dev_c"]),
+        "--cost-index", repr(cost_index),
+    ]  # fmt: skip
+    if not row["wave_drag"]:
+        argv.append("--no-wave-drag")
+    capsys.readouterr()
+    assert mrc_main(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def _same(sweep_value, json_value, column):
+    if json_value is None or sweep_value is None:
+        assert sweep_value is None and json_value is None, column
+    elif isinstance(json_value, bool) or isinstance(json_value, int):
+        assert sweep_value == json_value, column
+    else:
+        assert math.isclose(sweep_value, json_value, rel_tol=1e-12, abs_tol=1e-15), (
+            column,
+            sweep_value,
+            json_value,
+        )
+
+
+def test_rows_equal_mrc_point_json(small_sweep, capsys):
+    spec, out = small_sweep
+    points = read_table(out)
+    econ = read_table(out, "econ")
+    assert points.height == 96 and econ.height == 192
+    assert points["point_id"].to_list() == list(range(96))
+    # one point of every (engine, fuel law, wave drag) cell, at varied altitude/weight/sweep
+    rows = points.group_by(["engine", "fuel_law", "wave_drag"]).agg(pl.all().get(5)).to_dicts()
+    rows += points.filter(pl.col("point_id").is_in([0, 95])).to_dicts()
+    for row in rows:
+        for ci in (0.0, 80.0):
+            expected = _point_json(capsys, row, ci)
+            for point in ("mrc", "lrc", "max_level"):
+                for field in POINT_FIELDS:
+                    _same(row[f"{point}_{field}"], expected[point][field], f"{point}_{field}")
+            econ_row = econ.filter(
+                (pl.col("point_id") == row["point_id"]) & (pl.col("cost_index") == ci)
+            ).to_dicts()
+            assert len(econ_row) == 1
+            for field in POINT_FIELDS:
+                _same(econ_row[0][f"econ_{field}"], expected["econ"][field], f"econ_{field}")
+
+
+def test_rows_equal_mrc_point_subprocess(small_sweep):
+    """The real `mrc point --json` command line, for one point."""
+    _, out = small_sweep
+    row = read_table(out).filter(pl.col("point_id") == 37).to_dicts()[0]
+    args = [
+        sys.executable, "-m", "mrc_core.cli", "point", "--json",
+        "--altitude-ft", repr(row["altitude_ft"]), "--weight-lb", repr(row["weight_lb"]),
+        "--sweep-deg", repr(row["sweep_deg"]), "--engine", row["engine"],
+        "--fuel-law", row["fuel_law"], "--isa-dev-c", repr(row["isa_dev_c"]),
+    ]  # fmt: skip
+    if not row["wave_drag"]:
+        args.append("--no-wave-drag")
+    done = subprocess.run(args, capture_output=True, text=True, timeout=300, cwd=REPO)
+    assert done.returncode == 0, done.stderr
+    expected = json.loads(done.stdout)
+    for point in ("mrc", "lrc", "max_level"):
+        for field in POINT_FIELDS:
+            _same(row[f"{point}_{field}"], expected[point][field], f"{point}_{field}")
+
+
+def test_layout_manifest_and_schemas(small_sweep):
+    spec_path, out = small_sweep
+    spec = load_spec(spec_path)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "complete"
+    assert manifest["spec_hash"] == spec.hash
+    assert manifest["rows"] == {
+        "points": 96,
+        "econ": 192,
+        "points_written": 96,
+        "econ_written": 192,
+    }
+    assert manifest["package"]["version"]
+    assert all(c["status"] == "done" for c in manifest["chunks"])
+    assert manifest["timing"]["runs"][0]["chunks_run"] == len(manifest["chunks"]) == 8
+    files = part_files(out)
+    assert "points/engine=hbpr/fuel_law=d/part-000000.parquet" in files
+    assert "econ/engine=uhbpr/fuel_law=c/part-000007.parquet" in files
+    points, econ = read_table(out), read_table(out, "econ")
+    assert set(OUTPUT_COLUMNS) <= set(points.columns)
+    assert set(ECON_COLUMNS) <= set(econ.columns)
+    points_schema(points.columns, spec).validate(points)
+    econ_schema(econ.columns, spec).validate(econ)
+    # the schemas check data, not only dtypes
+    bad = points.with_columns(pl.lit(1.5).alias("mrc_mach"))
+    with pytest.raises(Exception, match="mrc_mach"):
+        points_schema(points.columns).validate(bad)
+    # factorial order: altitude fastest, engine outermost
+    first = points.head(4)
+    assert first["altitude_ft"].to_list() == [25000.0, 33000.0, 41000.0, 25000.0]
+    assert points.filter(pl.col("point_id") < 48)["engine"].unique().to_list() == ["hbpr"]
+    # a part file read alone carries its partition keys
+    alone = pl.read_parquet(out / files[0])
+    assert {"engine", "fuel_law"} <= set(alone.columns)
+
+
+def test_rerun_complete_is_a_no_op(small_sweep):
+    spec, out = small_sweep
+    before = {p: (out / p).stat().st_mtime_ns for p in part_files(out)}
+    manifest = run_sweep(spec, out, quiet=True)
+    assert manifest["timing"]["runs"][-1]["chunks_run"] == 0
+    assert {p: (out / p).stat().st_mtime_ns for p in part_files(out)} == before
+
+
+def test_summarize_best_designs(small_sweep, capsys):
+    _, out = small_sweep
+    points = read_table(out).filter(pl.col("mrc_converged"))
+    result = best_designs(out, by=["engine", "wave_drag"])
+    assert result.height == 8
+    for row in result.to_dicts():
+        group = points.filter(
+            (pl.col("engine") == row["engine"]) & (pl.col("wave_drag") == row["wave_drag"])
+        )
+        metric = "mrc_range_nm" if row["best_by"] == "range" else "mrc_sar_nm_per_1000lb"
+        best = group.sort(metric, descending=True).row(0, named=True)
+        assert row["point_id"] == best["point_id"]
+        assert row[metric] == best[metric]
+    assert pipeline_main(["summarize", str(out), "--by", "fuel_law", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out)
+    assert {(r["fuel_law"], r["best_by"]) for r in rows} == {
+        (law, by) for law in ("c", "d") for by in ("range", "sar")
+    }
+    assert pipeline_main(["summarize", str(out), "--by", "engin"]) == 2
+    assert "did you mean 'engine'" in capsys.readouterr().err
+    assert pipeline_main(["summarize", str(out), "--point", "lrc", "--feasible"]) == 0
+    assert "best LRC designs" in capsys.readouterr().out
+
+
+def test_columns_subset_and_defaults(tmp_path):
+    spec = write_spec(
+        tmp_path,
+        """
+columns = ["mrc_mach", "mrc_range_nm", "max_level_*", "econ_mach"]
+[axes]
+weight_lb = { start = 300000, stop = 400000, step = 50000 }
+cost_index = [20]
+""",
+    )
+    out = tmp_path / "out"
+    run_sweep(spec, out, backend="numpy")
+    points, econ = read_table(out), read_table(out, "econ")
+    outputs = [c for c in points.columns if c in OUTPUT_COLUMNS]
+    assert outputs == ["mrc_mach", "mrc_range_nm"] + [f"max_level_{f}" for f in POINT_FIELDS]
+    assert [c for c in econ.columns if c.startswith("econ_")] == ["econ_mach"]
+    # axes left out take the airplane's values
+    assert points["weight_lb"].to_list() == [300000.0, 350000.0, 400000.0]
+    row = points.row(0, named=True)
+    assert (row["altitude_ft"], row["wing_area_ft2"], row["sweep_deg"]) == (33000.0, 3100.0, 35.0)
+    assert (row["engine"], row["bpr"], row["fuel_law"], row["wave_drag"]) == ("hbpr", 4.9, "d", True)
+    assert (row["fuel_lb"], row["reserve_fraction"], row["engines_operating"]) == (161000.0, 0.1, 2)
+
+
+def test_bpr_axis_resolves_engines(tmp_path):
+    spec = load_spec(write_spec(tmp_path, "[axes]\nbpr = [10.0, 4.9]\n"))
+    assert spec.axes["engine"] == ("uhbpr", "hbpr")
+    assert spec.engine_source == "bpr"
+
+
+def test_example_specs_are_valid():
+    sizes = {p.stem: load_spec(p).n_points for p in (REPO / "pipelines" / "specs").glob("*.toml")}
+    assert {"fig05_altitude", "fig07_weight", "fig10_area", "fig11_sweep", "fig13_bpr"} <= set(sizes)
+    assert max(sizes.values()) >= 10_000_000
+
+
+BAD_SPECS = [
+    ("altitude_ft = [30000]", "unknown top-level key 'altitude_ft' (put it under [axes])"),
+    ("colums = ['mrc_mach']", "unknown top-level key 'colums' (did you mean 'columns'?)"),
+    ("[axes]\naltitude = [30000]", "unknown key axes.altitude (did you mean 'altitude_ft'?)"),
+    ("[fixed]\nisa_dev = 5", "unknown key fixed.isa_dev (did you mean 'isa_dev_c'?)"),
+    ("[axes]\nweight_lb = []", "axes.weight_lb is empty"),
+    (
+        "[axes]\naltitude_ft = { start = 41000, stop = 25000, step = 2000 }",
+        "the range axes.altitude_ft is reversed (start = 41000 > stop = 25000)",
+    ),
+    ("[axes]\naltitude_ft = { start = 1, stop = 2, step = 0 }", "axes.altitude_ft.step = 0 must be positive"),
+    (
+        "[axes]\naltitude_ft = { start = 1, stop = 2, steps = 1 }",
+        "unknown key 'steps' in the range axes.altitude_ft (did you mean 'step'?)",
+    ),
+    (
+        "[axes]\naltitude_ft = [30000, 70000]",
+        "axes.altitude_ft: altitude_ft = 70",
+    ),
+    ("[axes]\nsweep_deg = [35, 75]", "axes.sweep_deg: sweep_deg = 75 deg is outside the valid range"),
+    ("[axes]\nweight_lb = [100000]", "axes.weight_lb: fuel_lb = 161000 lb burns the airplane's whole weight"),
+    ("[fixed]\nisa_dev_c = 80", "fixed.isa_dev_c: isa_dev_c = 80 C is outside the valid range [-50, 50] C"),
+    ("[axes]\nengine = ['hbr']", "axes.engine = 'hbr' is not an engine of airplane 'reference' (did you mean 'hbpr'?)"),
+    ("[axes]\nbpr = [7.0]", "axes.bpr = 7 matches no engine of airplane 'reference': hbpr (bpr 4.9)"),
+    ("[axes]\nfuel_law = ['e']", "axes.fuel_law = 'e' is not one of: a, b, c, d"),
+    ("[axes]\nwave_drag = ['yes']", "axes.wave_drag value 'yes' must be true or false"),
+    ("[axes]\ncost_index = [0, 1200]", "axes.cost_index = 1200 is outside the valid range [0, 999]"),
+    ("[axes]\nweight_lb = [3e5, 3e5]", "axes.weight_lb lists 300000 more than once"),
+    ("columns = ['mrc_rnage_nm']", "columns entry 'mrc_rnage_nm' matches no output column (did you mean 'mrc_range_nm'?)"),
+    ("[axes]\nengine = ['hbpr']\nbpr = [4.9]", "give either axes.engine (names) or axes.bpr"),
+    ("aircraft = 'concorde'", "aircraft: aircraft = 'concorde' is not a built-in aircraft"),
+    ("[axes\nweight_lb = 1", "not valid TOML"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("text, message", BAD_SPECS)
+def test_bad_spec_is_refused_with_one_message(tmp_path, capsys, text, message):
+    spec = write_spec(tmp_path, text + "\n")
+    out = tmp_path / "out"
+    assert pipeline_main(["sweep", str(spec), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and err.count("\n") == 1, err
+    assert message in err
+    assert not out.exists()  # validated before anything is written
+
+
+def test_bad_spec_through_mrc_console_script(tmp_path):
+    spec = write_spec(tmp_path, "[axes]\naltitude = [30000]\n")
+    done = subprocess.run(
+        ["mrc", "sweep", str(spec), "--out", str(tmp_path / "out")],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 2
+    assert "did you mean 'altitude_ft'" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_study_too_large_for_the_disk(tmp_path, capsys, monkeypatch):
+    huge = write_spec(
+        tmp_path,
+        """
+[axes]
+altitude_ft = { start = 0, stop = 60000, step = 1 }
+weight_lb = { start = 200000, stop = 500000, step = 1 }
+cost_index = [0, 100]
+""",
+        "huge.toml",
+    )
+    assert pipeline_main(["sweep", str(huge), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "18,000,360,001 design points" in err and "pass --force" in err
+    assert not (tmp_path / "out").exists()
+    # a small study on a (pretend) full disk: refused, and --force runs it
+    monkeypatch.setattr(sweep_module, "_free_bytes", lambda out: 10)
+    small = write_spec(tmp_path, "[axes]\nweight_lb = [3e5, 4e5]\n")
+    assert pipeline_main(["sweep", str(small), "--out", str(tmp_path / "s")]) == 2
+    assert "only 0.0 GB is free" in capsys.readouterr().err
+    args = ["sweep", str(small), "--out", str(tmp_path / "s"), "--force", "--backend", "numpy"]
+    assert pipeline_main(args) == 0
+    assert read_table(tmp_path / "s").height == 2
+
+
+def test_bad_options(tmp_path, capsys):
+    spec = write_spec(tmp_path)
+    assert pipeline_main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--workers", "0"]) == 2
+    assert "must be at least 1" in capsys.readouterr().err
+    both = ["sweep", str(spec), "--out", "x", "--workers", "2", "--scheduler", "tcp://h:1"]
+    assert pipeline_main(both) == 2
+    assert "not allowed with argument" in capsys.readouterr().err
+    assert pipeline_main(["sweep", str(tmp_path / "missing.toml"), "--out", "x"]) == 2
+    assert "cannot be read" in capsys.readouterr().err
+
+
+@pytest.fixture
+def tiny(tmp_path):
+    spec = write_spec(tmp_path, "[axes]\nweight_lb = [3e5, 3.5e5, 4e5, 4.5e5]\ncost_index = [0, 50]\n")
+    out = tmp_path / "out"
+    run_sweep(spec, out, chunk_size=2, backend="numpy")
+    return spec, out
+
+
+def _refused(capsys, spec, out, message):
+    before = {p: (out / p).read_bytes() for p in part_files(out)}
+    args = ["sweep", str(spec), "--out", str(out), "--backend", "numpy"]
+    assert pipeline_main(args) == 2
+    err = capsys.readouterr().err
+    assert message in err, err
+    assert {p: (out / p).read_bytes() for p in part_files(out)} == before
+
+
+def test_foreign_dir_is_refused(tmp_path, capsys):
+    spec = write_spec(tmp_path)
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "thesis.tex").write_text("precious")
+    _refused(capsys, spec, out, "is not empty and has no manifest.json")
+    assert (out / "thesis.tex").read_text() == "precious"
+
+
+def test_corrupted_manifest_is_refused(tiny, capsys):
+    spec, out = tiny
+    (out / "manifest.json").write_text("{not json")
+    _refused(capsys, spec, out, "manifest.json is corrupted")
+    (out / "manifest.json").write_text('{"format": "something-else"}')
+    _refused(capsys, spec, out, "is not an `mrc sweep` manifest")
+
+
+def test_corrupted_part_is_refused(tiny, capsys):
+    spec, out = tiny
+    part = out / "points/engine=hbpr/fuel_law=d/part-000001.parquet"
+    part.write_bytes(part.read_bytes()[:100])
+    _refused(capsys, spec, out, "part-000001.parquet is corrupted")
+
+
+def test_unknown_file_in_dataset_is_refused(tiny, capsys):
+    spec, out = tiny
+    (out / "points/engine=hbpr/fuel_law=d/notes.parquet").write_bytes(b"x")
+    _refused(capsys, spec, out, "notes.parquet was not written by this sweep")
+
+
+def test_different_spec_is_refused(tiny, capsys, tmp_path):
+    _, out = tiny
+    other = write_spec(tmp_path / "other", "[axes]\nweight_lb = [3e5, 3.5e5]\n")
+    _refused(capsys, other, out, "holds a different study")
+    spec, _ = tiny
+    args = ["sweep", str(spec), "--out", str(out), "--chunk-size", "3"]
+    assert pipeline_main(args) == 2
+    assert "started with chunk size 2" in capsys.readouterr().err
+
+
+def test_resume_recomputes_missing_parts(tiny):
+    """Deleting a committed part (and leaving a stale temporary) is healed by a rerun."""
+    spec, out = tiny
+    reference = read_table(out), read_table(out, "econ")
+    folder = out / "points/engine=hbpr/fuel_law=d"
+    (folder / "part-000001.parquet").unlink()
+    (folder / ".part-000001.parquet.123-abcdef.tmp").write_bytes(b"half")
+    manifest = run_sweep(spec, out, backend="numpy")
+    assert manifest["timing"]["runs"][-1]["chunks_run"] == 1
+    assert not list(folder.glob(".*.tmp"))
+    assert read_table(out).equals(reference[0]) and read_table(out, "econ").equals(reference[1])
+
+
+def test_small_spec_text_matches_fixture():
+    assert load_spec(write_spec_tmp()).n_points == 96
+
+
+def write_spec_tmp():
+    import tempfile
+    from pathlib import Path
+
+    folder = Path(tempfile.mkdtemp())
+    return write_spec(folder, SMALL_SPEC)
+
+
+def test_numpy_and_default_backend_agree(small_sweep, tmp_path):
+    spec, out = small_sweep
+    other = tmp_path / "numpy"
+    run_sweep(spec, other, chunk_size=48, backend="numpy")
+    left, right = read_table(out), read_table(other)
+    for column in left.columns:
+        if left.schema[column] == pl.Float64:
+            np.testing.assert_allclose(
+                left[column].to_numpy(), right[column].to_numpy(), rtol=1e-9, err_msg=column
+            )
+    assert run_cli("summarize", other, "--by", "engine").returncode == 0

@@ -1,0 +1,120 @@
+"""Resume after SIGKILL, and the Dask paths (LocalCluster, external scheduler, killed worker)."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+from test_sweep_support import REPO, assert_same_dataset, part_files, write_spec
+
+from pipelines.sweep import run_sweep
+
+# 2 engines x 2 laws x 2 wave x 30 weights = 240 points; 4-point chunks -> 60 chunks
+SPEC = """
+[axes]
+weight_lb = { start = 300000, stop = 445000, step = 5000 }
+engine = ["hbpr", "uhbpr"]
+fuel_law = ["d", "b"]
+wave_drag = [true, false]
+cost_index = [0, 60]
+"""
+CHUNK = 4
+N_CHUNKS = 60
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("reference")
+    spec = write_spec(folder, SPEC)
+    out = folder / "out"
+    run_sweep(spec, out, chunk_size=CHUNK, backend="numpy")
+    return spec, out
+
+
+def _committed(out) -> int:
+    return sum(1 for p in part_files(out) if p.startswith("points/"))
+
+
+def test_sigkill_then_resume_gives_the_same_dataset(reference, tmp_path):
+    spec, expected = reference
+    out = tmp_path / "out"
+    args = [sys.executable, "-m", "pipelines.cli", "sweep", str(spec), "--out", str(out)]
+    args += ["--chunk-size", str(CHUNK), "--backend", "numpy", "--quiet"]
+    proc = subprocess.Popen(args, cwd=REPO, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    try:
+        deadline = time.time() + 120
+        while _committed(out) < 5 and time.time() < deadline and proc.poll() is None:
+            time.sleep(0.02)
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait(timeout=60)
+    assert proc.returncode == -signal.SIGKILL
+    killed_at = _committed(out)
+    assert 5 <= killed_at < N_CHUNKS, "the run was not interrupted part-way"
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "running"
+    done = subprocess.run(args, cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "complete"
+    assert manifest["timing"]["runs"][-1]["chunks_skipped"] >= killed_at
+    assert_same_dataset(out, expected)
+
+
+def _local_cluster():
+    from distributed import LocalCluster
+
+    return LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=None,
+        host="127.0.0.1",
+    )
+
+
+def test_workers_2_gives_the_in_process_dataset(reference, tmp_path):
+    spec, expected = reference
+    out = tmp_path / "out"
+    manifest = run_sweep(spec, out, workers=2, chunk_size=CHUNK, backend="numpy")
+    assert manifest["status"] == "complete"
+    assert manifest["timing"]["runs"][0]["mode"] == "LocalCluster 2 workers"
+    assert_same_dataset(out, expected)
+
+
+def test_killed_worker_loses_and_duplicates_nothing(reference, tmp_path):
+    from distributed import Client
+
+    spec, expected = reference
+    out = tmp_path / "out"
+    with _local_cluster() as cluster, Client(cluster) as client:
+        pids = client.run(os.getpid)
+        result = {}
+
+        def sweep():
+            try:
+                result["manifest"] = run_sweep(
+                    spec, out, scheduler=cluster.scheduler_address, chunk_size=CHUNK, backend="numpy"
+                )
+            except Exception as error:  # noqa: BLE001 - reported by the assertion below
+                result["error"] = error
+
+        thread = threading.Thread(target=sweep)
+        thread.start()
+        deadline = time.time() + 120
+        while _committed(out) < 6 and time.time() < deadline and thread.is_alive():
+            time.sleep(0.02)
+        victim = sorted(pids.values())[0]
+        os.kill(victim, signal.SIGKILL)
+        killed_at = _committed(out)
+        thread.join(timeout=240)
+    assert "error" not in result, result.get("error")
+    assert killed_at < N_CHUNKS, "the worker was not killed part-way"
+    manifest = result["manifest"]
+    assert manifest["status"] == "complete"
+    assert manifest["rows"]["points_written"] == 240
+    assert_same_dataset(out, expected)
