@@ -112,7 +112,9 @@ def test_explorer_follows_weight_and_fuel_law(browser, explorer_url):
     reference = mrc_point()["mrc"]["mach"]
     assert wait_for_mach(page, reference) == f"{reference:.4f}"
 
-    weight = page.get_by_role("spinbutton", name="Weight (lb)").first
+    weight = page.locator("input").and_(
+        page.get_by_label("Weight (lb)")
+    )
     weight.fill("350000")
     weight.press("Enter")
     expected = mrc_point("--weight-lb", 350000)["mrc"]["mach"]
