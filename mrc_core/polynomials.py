@@ -20,16 +20,7 @@ polynomial: use the general path in `solver.py`.
 
 import numpy as np
 
-from .atmosphere import GAMMA
-from .solver import (
-    M_HI,
-    Root,
-    free_mrc_guess,
-    min_drag_mach_free,
-    newton_bracketed,
-    onset_mach,
-    wave_drag_branch,
-)
+from .solver import Root, solve_mrc
 
 
 class Laurent:
@@ -157,51 +148,16 @@ def horner_residual(v, p, wave, coeffs):
 def solve_mrc_polynomial(model) -> Root:
     """MRC Mach from the paper's polynomials by safeguarded Newton–Raphson (eq 31).
 
-    Starts from the wave-drag-free analytic guess (A4/A9, §3), solves the wave-drag-free
-    polynomial, and where wave drag is active at that root (B > 0) solves the wave-drag
-    polynomial between wave-drag onset and the wave-free root, where its branch holds.
+    The driver of `solver.solve_mrc`: from the wave-drag-free analytic guess (A4/A9, §3) it solves
+    the wave-drag-free polynomial and, where wave drag is active at that root (B > 0), the
+    wave-drag polynomial between wave-drag onset and the wave-free root, where its branch holds.
     """
-    p, wave = model.params, model.cond.wave
-    speed = np.broadcast_to(model.atmosphere.speed_of_sound_m_s, np.shape(p.k))
-    mach_md = min_drag_mach_free(p)
-    lo = 0.5 * mach_md
+    speed = np.broadcast_to(model.atmosphere.speed_of_sound_m_s, np.shape(model.params.k))
     free_poly = mrc_polynomial(model, wave=False)
-    free = newton_bracketed(
-        horner_residual,
-        p,
-        0.0,
-        free_poly,
-        lo * speed,
-        M_HI * speed,
-        free_mrc_guess(p, mach_md) * speed,
-        tol=1e-12 * speed,
-    )
-    free_mach = free.mach / speed
-    needs_wave = (wave > 0.0) & wave_drag_branch(
-        p, Root(free_mach, free.converged, free.iterations)
-    )
-    if not needs_wave.any():
-        return Root(free_mach, free.converged, free.iterations)
-    start = np.where(free.converged, free_mach, M_HI)
-    lo_wave, onset_iterations = onset_mach(p, start, lo)
-    wave_poly = mrc_polynomial(model, wave=True)
-    with_wave = newton_bracketed(
-        horner_residual,
-        p,
-        1.0,
-        wave_poly,
-        lo_wave * speed,
-        start * speed,
-        start * speed,
-        needs_wave,
-        tol=1e-12 * speed,
-    )
-    mach = np.where(needs_wave, with_wave.mach / speed, free_mach)
-    return Root(
-        mach,
-        np.where(needs_wave, with_wave.converged, free.converged),
-        free.iterations + np.where(needs_wave, onset_iterations + with_wave.iterations, 0),
-    )
+    # with wave drag off everywhere the wave polynomial is never used (nor needs an integer m)
+    wave_poly = mrc_polynomial(model, wave=True) if np.any(model.cond.wave > 0.0) else free_poly
+    condition = (horner_residual, free_poly, wave_poly)
+    return solve_mrc(model.params, model.cond.wave, condition, speed)
 
 
-__all__ = ["GAMMA", "Laurent", "mrc_polynomial", "paper_coefficients", "solve_mrc_polynomial"]
+__all__ = ["Laurent", "mrc_polynomial", "paper_coefficients", "solve_mrc_polynomial"]

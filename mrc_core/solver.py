@@ -126,16 +126,44 @@ def wave_drag_branch(p: Params, free: Root):
     return active | beyond
 
 
-def solve_mrc(p: Params, wave) -> Root:
-    """Maximum-range-cruise Mach: maximum SAR (eq 23/29), honouring the wave-drag branch."""
+def solve_mrc(p: Params, wave, condition=(mrc_residual, 0.0, 0.0), speed=1.0) -> Root:
+    """Maximum-range-cruise Mach: maximum SAR (eq 23/29), honouring the wave-drag branch.
+
+    `condition` = (residual, aux without wave drag, aux with wave drag) is solved for the speed
+    variable v = `speed`·M: by default dH/dM in Mach; `polynomials.py` passes the paper's
+    polynomials in v [m/s] with the speed of sound.
+    """
+    residual, aux_free, aux_wave = condition
     wave = np.asarray(wave, dtype=float)
     mach_md = min_drag_mach_free(p)
     lo = 0.5 * mach_md
-    free = newton_bracketed(mrc_residual, p, 0.0, 0.0, lo, M_HI, free_mrc_guess(p, mach_md))
+    tol = TOLERANCE * speed
+    free = newton_bracketed(
+        residual,
+        p,
+        0.0,
+        aux_free,
+        lo * speed,
+        M_HI * speed,
+        free_mrc_guess(p, mach_md) * speed,
+        tol=tol,
+    )
+    free = Root(free.mach / speed, free.converged, free.iterations)
     needs_wave = (wave > 0.0) & wave_drag_branch(p, free)
     start = np.where(free.converged, free.mach, M_HI)
     lo_wave, onset_iterations = onset_mach(p, start, lo)
-    with_wave = newton_bracketed(mrc_residual, p, 1.0, 0.0, lo_wave, start, start, needs_wave)
+    with_wave = newton_bracketed(
+        residual,
+        p,
+        1.0,
+        aux_wave,
+        lo_wave * speed,
+        start * speed,
+        start * speed,
+        needs_wave,
+        tol=tol,
+    )
+    with_wave = Root(with_wave.mach / speed, with_wave.converged, with_wave.iterations)
     return Root(
         np.where(needs_wave, with_wave.mach, free.mach),
         np.where(needs_wave, with_wave.converged, free.converged),

@@ -274,11 +274,18 @@ def _write_atomic(table: pa.Table, final: Path) -> int:
     final.parent.mkdir(parents=True, exist_ok=True)
     tmp = final.parent / f".{final.name}.{os.getpid()}-{uuid.uuid4().hex[:12]}.tmp"
     try:
+        floats = [
+            f.name
+            for f in table.schema
+            if f.name in schemas.ALL_OUTPUTS and pa.types.is_floating(f.type)
+        ]
         pq.write_table(
             table,
             tmp,
             compression="zstd",
+            compression_level=1,
             use_dictionary=list(INPUT_COLUMNS[1:]) + ["cost_index"],
+            use_byte_stream_split=floats or False,  # ~20 % smaller float columns
             row_group_size=1 << 20,
         )
         size = tmp.stat().st_size
