@@ -31,7 +31,7 @@ POINT_LABELS = {
     "lrc": "LRC",
     "econ": "ECON",
     "md": "M_MD",
-    "max_level": "max level (MCT)",
+    "max_level": "max level",
     "at_mach": "at Mach",
 }
 
@@ -62,6 +62,7 @@ def add_point_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fuel-lb", type=float, default=None)
     parser.add_argument("--reserve-fraction", type=float, default=0.10)
     parser.add_argument("--engines-operating", type=int, default=None, help="AEO by default")
+    parser.add_argument("--rating", default="mct", help="thrust rating for max level: mct, toga")
 
 
 def point_inputs(args) -> dict:
@@ -82,13 +83,16 @@ def point_inputs(args) -> dict:
         "fuel_lb": args.fuel_lb,
         "reserve_fraction": args.reserve_fraction,
         "engines_operating": args.engines_operating,
+        "rating": args.rating,
     }
 
 
 def format_value(value, pattern: str) -> str:
     if value is None or (isinstance(value, float) and not np.isfinite(value)):
         return "—"
-    return pattern.format(value)
+    text = pattern.format(value)
+    digits = text.strip("-").replace(",", "").rstrip("%")
+    return text[1:] if text.startswith("-") and float(digits) == 0.0 else text
 
 
 def point_table(point: dict) -> str:

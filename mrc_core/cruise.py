@@ -74,6 +74,7 @@ WEIGHT_RANGE_LB = (0.0, 2.0e6)
 AREA_RANGE_FT2 = (0.0, 2.0e4)
 SWEEP_RANGE_DEG = (0.0, 60.0)
 BACKENDS = ("auto", "numba", "numpy")
+FEASIBILITY_RTOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -330,7 +331,8 @@ def evaluate_at_mach(model: Model, mach, root: Root | None = None) -> dict[str, 
         "drag_lb": drag_n / LB_TO_N,
         "thrust_available_lb": thrust_n / LB_TO_N,
         "thrust_margin_lb": margin_lb,
-        "thrust_feasible": margin_lb >= 0.0,
+        # the max-level point sits on T = D: allow for rounding there
+        "thrust_feasible": margin_lb >= -FEASIBILITY_RTOL * np.abs(thrust_n / LB_TO_N),
         "above_mmo": mach > ac.mmo,
         "converged": converged,
         "iterations": iterations,

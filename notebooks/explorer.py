@@ -249,12 +249,12 @@ def _(airplane, start):
         label="Thickness ratio t/c",
         show_value=True,
     )
-    _law = {v: k for k, v in FUEL_LAW_OPTIONS.items()}.get(start["fuel_law"], "(d) TSFC0·√θ·(1+M)^n")
+    _law = {v: k for k, v in FUEL_LAW_OPTIONS.items()}.get(
+        start["fuel_law"], "(d) TSFC0·√θ·(1+M)^n"
+    )
     fuel_law_ui = mo.ui.dropdown(FUEL_LAW_OPTIONS, value=_law, label="Fuel law")
     wave_ui = mo.ui.switch(value=bool(start["wave_drag"]), label="Wave drag")
-    ci_ui = mo.ui.text(
-        value=", ".join(f"{c:g}" for c in start["cost_index"]), label="Cost indices"
-    )
+    ci_ui = mo.ui.text(value=", ".join(f"{c:g}" for c in start["cost_index"]), label="Cost indices")
     isa_ui = mo.ui.number(-40, 40, step=1, value=start["isa_dev_c"], label="ISA deviation (°C)")
     reserve_ui = mo.ui.number(
         0, 0.5, step=0.01, value=start["reserve_fraction"], label="Reserve fraction"

@@ -43,7 +43,9 @@ def browse(path, chosen: dict, x: str, y: str, value: str, axis: str, top: int =
     return {
         "dataset": ds,
         "rows": rows,
-        "best": views.best_designs(frame, top, by=value if value.endswith("range_nm") else "mrc_range_nm"),
+        "best": views.best_designs(
+            frame, top, by=value if value.endswith("range_nm") else "mrc_range_nm"
+        ),
         "heatmap": views.heatmap_chart(frame, x, y, value),
         "variation": views.variation_chart(frame, axis),
         "drag": views.drag_breakdown_chart(frame, axis),
@@ -119,7 +121,9 @@ def _(ds):
 
 @app.cell
 def _(axis_ui, dataset_path, filters, value_ui, x_ui, y_ui):
-    shown = browse(dataset_path, filters.value, x_ui.value, y_ui.value, value_ui.value, axis_ui.value)
+    shown = browse(
+        dataset_path, filters.value, x_ui.value, y_ui.value, value_ui.value, axis_ui.value
+    )
     mo.vstack(
         [
             mo.md(f"{shown['rows']:,} design points match the filter."),

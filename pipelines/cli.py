@@ -64,15 +64,23 @@ def register(subparsers) -> None:
     sweep.add_argument("--out", required=True, metavar="DIR", help="output dataset directory")
     where = sweep.add_mutually_exclusive_group()
     where.add_argument(
-        "--workers", type=_positive_int, default=None, metavar="N",
+        "--workers",
+        type=_positive_int,
+        default=None,
+        metavar="N",
         help="run chunks on a local Dask cluster of N worker processes",
     )
     where.add_argument(
-        "--scheduler", default=None, metavar="ADDRESS",
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
         help="run chunks on an existing Dask cluster (e.g. tcp://10.0.0.5:8786)",
     )
     sweep.add_argument(
-        "--chunk-size", type=_positive_int, default=None, metavar="ROWS",
+        "--chunk-size",
+        type=_positive_int,
+        default=None,
+        metavar="ROWS",
         help="design points per part file (default: the spec's chunk_size or 262144)",
     )
     sweep.add_argument("--backend", choices=BACKENDS, default="auto", help="solver backend")
@@ -90,14 +98,19 @@ def register(subparsers) -> None:
     )
     summarize.add_argument("dir", metavar="DIR", help="a directory written by `mrc sweep`")
     summarize.add_argument(
-        "--by", default="engine,fuel_law", help="comma-separated group columns (default: %(default)s)"
+        "--by",
+        default="engine,fuel_law",
+        help="comma-separated group columns (default: %(default)s)",
     )
     summarize.add_argument(
-        "--point", default="mrc", choices=("mrc", "lrc", "max_level"),
+        "--point",
+        default="mrc",
+        choices=("mrc", "lrc", "max_level"),
         help="operating point whose range/SAR is compared (default: mrc)",
     )
     summarize.add_argument(
-        "--feasible", action="store_true",
+        "--feasible",
+        action="store_true",
         help="only points with thrust for the speed and not above M_MO",
     )
     summarize.add_argument("--json", action="store_true", help="print a JSON list of rows")

@@ -344,7 +344,10 @@ def text_table(df: pl.DataFrame, columns) -> str:
     rows = [header, *body]
     widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
     lines = [
-        "  ".join(c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths)))
+        "  ".join(
+            c.ljust(w) if i == 0 else c.rjust(w)
+            for i, (c, w) in enumerate(zip(r, widths, strict=True))
+        )
         for r in rows
     ]
     lines.insert(1, "  ".join("-" * w for w in widths))
@@ -375,7 +378,9 @@ def html_table(
     if caption:
         out.append(f"<caption>{html.escape(caption)}</caption>")
     heads = [label] + [h for _, h, _ in columns] + (["status"] if flags else [])
-    out.append("<thead><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in heads) + "</tr></thead>")
+    out.append(
+        "<thead><tr>" + "".join(f"<th>{html.escape(h)}</th>" for h in heads) + "</tr></thead>"
+    )
     out.append("<tbody>")
     for row in df.iter_rows(named=True):
         point_key = html.escape(str(row.get(key, row.get(label))))
@@ -461,18 +466,22 @@ def _template_vs_mach(field: str, title: str) -> dict:
     selection = alt.selection_point(
         name=SELECTION, fields=["point_id"], on="click", clear="dblclick"
     )
-    lines = _named("curve").mark_line().encode(
-        x=alt.X("mach:Q", title="Mach", scale=alt.Scale(**MACH_AXIS)),
-        y=alt.Y(f"{field}:Q", title=title, scale=alt.Scale(zero=False)),
-        color=alt.Color("model:N", scale=alt.Scale(**MODEL_COLORS), title=None),
-        strokeDash=alt.StrokeDash("model:N", legend=None),
-        tooltip=[
-            alt.Tooltip("model:N"),
-            alt.Tooltip("mach:Q", format=".4f"),
-            alt.Tooltip("sar_nm_per_1000lb:Q", title="SAR nm/1000 lb", format=".2f"),
-            alt.Tooltip("range_nm:Q", title="range nm", format=",.0f"),
-            alt.Tooltip("cd_wave:Q", title="C_Dw", format=".5f"),
-        ],
+    lines = (
+        _named("curve")
+        .mark_line()
+        .encode(
+            x=alt.X("mach:Q", title="Mach", scale=alt.Scale(**MACH_AXIS)),
+            y=alt.Y(f"{field}:Q", title=title, scale=alt.Scale(zero=False)),
+            color=alt.Color("model:N", scale=alt.Scale(**MODEL_COLORS), title=None),
+            strokeDash=alt.StrokeDash("model:N", legend=None),
+            tooltip=[
+                alt.Tooltip("model:N"),
+                alt.Tooltip("mach:Q", format=".4f"),
+                alt.Tooltip("sar_nm_per_1000lb:Q", title="SAR nm/1000 lb", format=".2f"),
+                alt.Tooltip("range_nm:Q", title="range nm", format=",.0f"),
+                alt.Tooltip("cd_wave:Q", title="C_Dw", format=".5f"),
+            ],
+        )
     )
     marks = _named("markers").encode(x="mach:Q", y=f"{field}:Q", tooltip=_point_tooltips())
     dots = (
@@ -493,22 +502,26 @@ def _template_vs_mach(field: str, title: str) -> dict:
 @functools.cache
 def _template_drag(model: str) -> dict:
     order = ["parasitic", "induced", "wave"]
-    area = _named("drag").mark_area(opacity=0.85).encode(
-        x=alt.X("mach:Q", title="Mach", scale=alt.Scale(**MACH_AXIS)),
-        y=alt.Y("counts:Q", stack="zero", title="drag counts (C_D × 10⁴)"),
-        color=alt.Color(
-            "component:N",
-            sort=order,
-            scale=alt.Scale(domain=order, range=["#8c9eff", "#80cbc4", "#ef5350"]),
-            title="drag",
-        ),
-        order=alt.Order("rank:Q"),
-        tooltip=[
-            alt.Tooltip("mach:Q", format=".4f"),
-            alt.Tooltip("component:N"),
-            alt.Tooltip("counts:Q", format=".1f"),
-            alt.Tooltip("total:Q", title="total counts", format=".1f"),
-        ],
+    area = (
+        _named("drag")
+        .mark_area(opacity=0.85)
+        .encode(
+            x=alt.X("mach:Q", title="Mach", scale=alt.Scale(**MACH_AXIS)),
+            y=alt.Y("counts:Q", stack="zero", title="drag counts (C_D × 10⁴)"),
+            color=alt.Color(
+                "component:N",
+                sort=order,
+                scale=alt.Scale(domain=order, range=["#8c9eff", "#80cbc4", "#ef5350"]),
+                title="drag",
+            ),
+            order=alt.Order("rank:Q"),
+            tooltip=[
+                alt.Tooltip("mach:Q", format=".4f"),
+                alt.Tooltip("component:N"),
+                alt.Tooltip("counts:Q", format=".1f"),
+                alt.Tooltip("total:Q", title="total counts", format=".1f"),
+            ],
+        )
     )
     chart = (area + _mmo_layer()).properties(
         title=f"Drag breakdown against Mach ({model})", width=430, height=260
@@ -518,24 +531,32 @@ def _template_drag(model: str) -> dict:
 
 @functools.cache
 def _template_thrust(model: str) -> dict:
-    lines = _named("forces").mark_line().encode(
-        x=alt.X("mach:Q", title="Mach", scale=alt.Scale(**MACH_AXIS)),
-        y=alt.Y("lb:Q", title="lb", scale=alt.Scale(zero=False)),
-        color=alt.Color("force:N", title=None),
-        tooltip=[
-            alt.Tooltip("force:N"),
-            alt.Tooltip("mach:Q", format=".4f"),
-            alt.Tooltip("lb:Q", format=",.0f"),
-        ],
+    lines = (
+        _named("forces")
+        .mark_line()
+        .encode(
+            x=alt.X("mach:Q", title="Mach", scale=alt.Scale(**MACH_AXIS)),
+            y=alt.Y("lb:Q", title="lb", scale=alt.Scale(zero=False)),
+            color=alt.Color("force:N", title=None),
+            tooltip=[
+                alt.Tooltip("force:N"),
+                alt.Tooltip("mach:Q", format=".4f"),
+                alt.Tooltip("lb:Q", format=",.0f"),
+            ],
+        )
     )
-    top = _named("top").mark_point(filled=True, size=90, color="black").encode(
-        x="mach:Q",
-        y="drag_lb:Q",
-        tooltip=[
-            alt.Tooltip("point:N"),
-            alt.Tooltip("mach:Q", format=".4f"),
-            alt.Tooltip("drag_lb:Q", title="drag lb", format=",.0f"),
-        ],
+    top = (
+        _named("top")
+        .mark_point(filled=True, size=90, color="black")
+        .encode(
+            x="mach:Q",
+            y="drag_lb:Q",
+            tooltip=[
+                alt.Tooltip("point:N"),
+                alt.Tooltip("mach:Q", format=".4f"),
+                alt.Tooltip("drag_lb:Q", title="drag lb", format=",.0f"),
+            ],
+        )
     )
     chart = (lines + _mmo_layer() + top).properties(
         title=f"Thrust available (MCT) and drag ({model})", width=430, height=260
@@ -545,26 +566,34 @@ def _template_thrust(model: str) -> dict:
 
 @functools.cache
 def _template_econ() -> dict:
-    lines = _named("econ_curve").mark_line().encode(
-        x=alt.X("cost_index:Q", title="cost index (100 lb/h)"),
-        y=alt.Y("mach:Q", title="M_ECON", scale=alt.Scale(zero=False)),
-        color=alt.Color("model:N", scale=alt.Scale(**MODEL_COLORS), title=None),
-        strokeDash=alt.StrokeDash("model:N", legend=None),
-        tooltip=[
-            alt.Tooltip("model:N"),
-            alt.Tooltip("cost_index:Q", format=".0f"),
-            alt.Tooltip("mach:Q", format=".4f"),
-            alt.Tooltip("range_nm:Q", title="range nm", format=",.0f"),
-        ],
+    lines = (
+        _named("econ_curve")
+        .mark_line()
+        .encode(
+            x=alt.X("cost_index:Q", title="cost index (100 lb/h)"),
+            y=alt.Y("mach:Q", title="M_ECON", scale=alt.Scale(zero=False)),
+            color=alt.Color("model:N", scale=alt.Scale(**MODEL_COLORS), title=None),
+            strokeDash=alt.StrokeDash("model:N", legend=None),
+            tooltip=[
+                alt.Tooltip("model:N"),
+                alt.Tooltip("cost_index:Q", format=".0f"),
+                alt.Tooltip("mach:Q", format=".4f"),
+                alt.Tooltip("range_nm:Q", title="range nm", format=",.0f"),
+            ],
+        )
     )
-    dots = _named("econ_points").mark_point(filled=True, size=80, color="black").encode(
-        x="cost_index:Q",
-        y="mach:Q",
-        tooltip=[
-            alt.Tooltip("point:N"),
-            alt.Tooltip("mach:Q", format=".4f"),
-            alt.Tooltip("range_nm:Q", title="range nm", format=",.0f"),
-        ],
+    dots = (
+        _named("econ_points")
+        .mark_point(filled=True, size=80, color="black")
+        .encode(
+            x="cost_index:Q",
+            y="mach:Q",
+            tooltip=[
+                alt.Tooltip("point:N"),
+                alt.Tooltip("mach:Q", format=".4f"),
+                alt.Tooltip("range_nm:Q", title="range nm", format=",.0f"),
+            ],
+        )
     )
     chart = (lines + dots).properties(title="M_ECON against cost index", width=430, height=260)
     return chart.to_dict(validate=False)
@@ -634,7 +663,10 @@ def thrust_spec(view: CruiseView) -> dict:
     forces = pl.concat(
         [
             frame.select("mach", pl.lit(label).alias("force"), pl.col(col).alias("lb"))
-            for col, label in (("thrust_available_lb", "thrust available (MCT)"), ("drag_lb", "drag"))
+            for col, label in (
+                ("thrust_available_lb", "thrust available (MCT)"),
+                ("drag_lb", "drag"),
+            )
         ]
     )
     top = view.table.filter((pl.col("point_id") == "max_level") & pl.col("converged"))
@@ -682,13 +714,16 @@ def chart_svg(spec) -> str:
 
 
 def _page(title: str, body: list[str]) -> str:
-    css = TABLE_CSS + """
+    css = (
+        TABLE_CSS
+        + """
 body{font:14px/1.45 system-ui,sans-serif;margin:1.5em 2em;color:#222;max-width:1500px}
 h1{font-size:1.5em}h2{font-size:1.2em;margin-top:1.6em;border-bottom:1px solid #ccc}
 .charts{display:flex;flex-wrap:wrap;gap:1em}.chart{border:1px solid #eee;padding:.3em}
 pre{background:#f7f7f7;padding:.6em;overflow:auto;font-size:12px}
 .note{color:#555}
 """
+    )
     return (
         "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
         f"<title>{html.escape(title)}</title><style>{css}</style></head><body>"
@@ -717,7 +752,9 @@ def _inputs_table(inputs: dict) -> str:
 def point_report_html(inputs: dict) -> str:
     """The HTML of `mrc report --point`: inputs, cruise tables, charts, diagnostics."""
     view = compute_view(inputs)
-    diag = view.table.filter(~pl.col("converged") | ~pl.col("thrust_feasible") | pl.col("above_mmo"))
+    diag = view.table.filter(
+        ~pl.col("converged") | ~pl.col("thrust_feasible") | pl.col("above_mmo")
+    )
     body = [
         "<h1>Cruise performance at one condition</h1>",
         f"<p class='note'>{html.escape(view.description)}</p>",
@@ -965,7 +1002,9 @@ def sweep_summary(frame: pl.LazyFrame) -> pl.DataFrame:
             pl.len().alias("points"),
             (~pl.col("mrc_converged")).sum().alias("mrc_not_converged"),
             (~pl.col("lrc_converged")).sum().alias("lrc_not_converged"),
-            (~pl.col("mrc_thrust_feasible") & pl.col("mrc_converged")).sum().alias("mrc_thrust_limited"),
+            (~pl.col("mrc_thrust_feasible") & pl.col("mrc_converged"))
+            .sum()
+            .alias("mrc_thrust_limited"),
             pl.col("mrc_above_mmo").sum().alias("mrc_above_mmo"),
             pl.col("mrc_range_nm").max().alias("max_mrc_range_nm"),
         )
@@ -1005,7 +1044,8 @@ def sweep_report_html(path: str | Path, top: int = 15, diag_rows: int = 50) -> s
         f"<p class='note'>{html.escape(str(ds.path))}: {total:,} design points; schemas: "
         f"{', '.join(ds.schema_names) or 'pipelines.schemas not available'}.</p>",
         "<h2>Inputs</h2>",
-        f"<pre>{html.escape(json.dumps(ds.manifest, indent=2, default=str))}</pre>",
+        "<details><summary>manifest.json (spec, versions, timing, chunks)</summary>"
+        f"<pre>{html.escape(json.dumps(ds.manifest, indent=2, default=str))}</pre></details>",
     ]
     axis_rows = [
         {"point": axis, "values": ", ".join(format_value(v, "{:g}") for v in ds.axis_values(axis))}
@@ -1059,13 +1099,13 @@ def sweep_report_html(path: str | Path, top: int = 15, diag_rows: int = 50) -> s
             .with_columns(point=pl.format("CI {}", pl.col("cost_index")))
         )
         cols = tuple(
-            (f"econ_{f}", h, p)
-            for f, h, p in POINT_COLUMNS
-            if f"econ_{f}" in econ.columns
+            (f"econ_{f}", h, p) for f, h, p in POINT_COLUMNS if f"econ_{f}" in econ.columns
         )
         body += [
             "<h2>ECON of the best design</h2>",
-            html_table(econ, cols, "econ", f"ECON by cost index, design point {best_id}", key="point"),
+            html_table(
+                econ, cols, "econ", f"ECON by cost index, design point {best_id}", key="point"
+            ),
         ]
     bad = frame.filter(
         ~pl.col("mrc_converged") | ~pl.col("lrc_converged") | ~pl.col("max_level_converged")

@@ -52,7 +52,15 @@ from mrc_core.fuel import FUEL_LAWS
 
 PARTITION_KEYS = ("engine", "fuel_law")
 # Factorial order of the non-CI axes, outermost first (point_id = C-order index).
-AXIS_ORDER = ("engine", "fuel_law", "wave_drag", "sweep_deg", "wing_area_ft2", "weight_lb", "altitude_ft")
+AXIS_ORDER = (
+    "engine",
+    "fuel_law",
+    "wave_drag",
+    "sweep_deg",
+    "wing_area_ft2",
+    "weight_lb",
+    "altitude_ft",
+)
 NUMERIC_AXES = ("altitude_ft", "weight_lb", "wing_area_ft2", "sweep_deg")
 FIXED_FLOAT_COLUMNS = (
     "isa_dev_c",

@@ -1,4 +1,4 @@
-"""Sweep specs: a TOML file naming the airplane, the axes of a full-factorial study and fixed inputs.
+"""Sweep specs: a TOML file naming the airplane, the axes of a factorial study and fixed inputs.
 
 ```toml
 aircraft = "reference"            # built-in name or a .toml path (relative to the spec file)
@@ -201,7 +201,9 @@ def _range_values(src: str, where: str, table: dict) -> list:
             )
     missing = [k for k in RANGE_KEYS if k not in table]
     if missing:
-        raise SpecError(f"{src}: the range {where} needs start, stop and step (missing {missing[0]})")
+        raise SpecError(
+            f"{src}: the range {where} needs start, stop and step (missing {missing[0]})"
+        )
     start, stop, step = (table[k] for k in RANGE_KEYS)
     for key, value in zip(RANGE_KEYS, (start, stop, step), strict=True):
         if not _is_number(value) or not math.isfinite(value):
@@ -270,14 +272,12 @@ def _check_table(src: str, name: str, table, keys) -> dict:
             )
         if key not in keys:
             hint = did_you_mean(key, keys)
-            raise SpecError(
-                f"{src}: unknown key {name}.{key}{hint}; valid keys: {', '.join(keys)}"
-            )
+            raise SpecError(f"{src}: unknown key {name}.{key}{hint}; valid keys: {', '.join(keys)}")
     return table
 
 
 def _locate(message: str, fields: dict) -> str:
-    """Which spec key a core validation message is about (`altitude_ft = ...` → axes.altitude_ft)."""
+    """The spec key a core validation message is about (`altitude_ft = …` → axes.altitude_ft)."""
     first = message.split(" ", 1)[0]
     return fields.get(first, "")
 
@@ -410,7 +410,9 @@ def spec_from_dict(data: dict, source: str = "<spec>", base_dir=None) -> Spec:
             continue
         if key == "engines_operating":
             if isinstance(value, bool) or not isinstance(value, int):
-                raise SpecError(f"{src}: fixed.engines_operating = {value!r} must be a whole number")
+                raise SpecError(
+                    f"{src}: fixed.engines_operating = {value!r} must be a whole number"
+                )
         elif not _is_number(value):
             raise SpecError(f"{src}: fixed.{key} = {value!r} must be a number")
     defaults = {
@@ -457,7 +459,11 @@ def spec_from_dict(data: dict, source: str = "<spec>", base_dir=None) -> Spec:
                     key = _locate(message, where) or default_where
                     if key.startswith("fixed.") and key[6:] not in fixed_in:
                         # a default of the airplane, in conflict with the axis being checked
-                        key = default_where if default_where != "fixed" else f"the airplane's {key[6:]}"
+                        key = (
+                            default_where
+                            if default_where != "fixed"
+                            else f"the airplane's {key[6:]}"
+                        )
                     raise SpecError(f"{src}: {key}: {message} (engine {engine})") from None
 
     columns = _select_columns(src, data.get("columns"), bool(cost_index))
@@ -467,7 +473,8 @@ def spec_from_dict(data: dict, source: str = "<spec>", base_dir=None) -> Spec:
             raise SpecError(f"{src}: chunk_size = {chunk_size!r} must be a whole number")
         if not 1 <= chunk_size <= MAX_CHUNK_SIZE:
             raise SpecError(
-                f"{src}: chunk_size = {chunk_size} is outside the valid range [1, {MAX_CHUNK_SIZE:,}]"
+                f"{src}: chunk_size = {chunk_size} is outside the valid range "
+                f"[1, {MAX_CHUNK_SIZE:,}]"
             )
     return Spec(
         source=src,
@@ -485,9 +492,10 @@ def spec_from_dict(data: dict, source: str = "<spec>", base_dir=None) -> Spec:
     )
 
 
-# Bytes per value on disk, measured on zstd parquet of real sweeps (see benchmarks/bench_sweep.py):
+# Bytes per value on disk, from zstd parquet of real sweeps (benchmarks/bench_sweep.py measures
+# ~447 B per point with all outputs and 3 cost indices; this estimate gives ~500):
 # float outputs compress little, inputs and flags are mostly runs and dictionary pages.
-BYTES_PER_FLOAT_OUTPUT = 7.0
+BYTES_PER_FLOAT_OUTPUT = 5.0
 BYTES_PER_OTHER_OUTPUT = 0.5
 BYTES_PER_INPUT_ROW = 3.0
 

@@ -48,6 +48,11 @@ from .spec import Spec, SpecError, estimate_bytes, load_spec
 FORMAT = "mrc-sweep"
 FORMAT_VERSION = 1
 DEFAULT_CHUNK_SIZE = 262_144
+# Memory of one chunk in flight (inputs, solver temporaries, outputs, arrow tables), measured:
+# ~2.5 kB per design point with 3 cost indices. A chunk may use at most MEMORY_PER_CHUNK.
+MEMORY_PER_POINT = 1500
+MEMORY_PER_POINT_PER_CI = 350
+MEMORY_PER_CHUNK = 1_500_000_000
 MANIFEST = "manifest.json"
 POINTS_DIR = "points"
 ECON_DIR = "econ"
@@ -98,7 +103,9 @@ class Plan:
 
     @property
     def chunks(self) -> list[Chunk]:
-        return _chunks(self.spec.axes["engine"], self.spec.axes["fuel_law"], self.group_size, self.chunk_size)
+        return _chunks(
+            self.spec.axes["engine"], self.spec.axes["fuel_law"], self.group_size, self.chunk_size
+        )
 
     @property
     def width(self) -> int:
@@ -482,6 +489,16 @@ def prepare(spec: Spec, out, chunk_size=None, backend="auto", force=False):
                 f"{out} was started with chunk size {size}; resume it with that chunk size "
                 f"(or leave --chunk-size out), not {asked}"
             )
+    per_point = MEMORY_PER_POINT + MEMORY_PER_POINT_PER_CI * len(spec.cost_index)
+    largest = max(1, MEMORY_PER_CHUNK // per_point)
+    if size > largest:
+        if chunk_size or spec.chunk_size or not fresh:
+            raise SweepError(
+                f"chunk size {size:,} would need about {size * per_point / 1e9:.1f} GB of memory "
+                f"per chunk; use at most {largest:,} points per chunk with "
+                f"{len(spec.cost_index)} cost indices"
+            )
+        size = largest
     plan = Plan(spec, str(out), int(size), backend)
     if manifest is not None and len(manifest["chunks"]) != len(plan.chunks):
         raise SweepError(f"{out / MANIFEST} is corrupted (its chunk list does not match the spec)")
@@ -680,9 +697,7 @@ def run_sweep(
         complete = len(committed) == len(plan.chunks)
         manifest["status"] = "complete" if complete else "running"
         manifest["rows"]["points_written"] = sum(plan.chunks[i].rows for i in committed)
-        manifest["rows"]["econ_written"] = sum(
-            by_index[i]["econ_rows"] for i in committed
-        )
+        manifest["rows"]["econ_written"] = sum(by_index[i]["econ_rows"] for i in committed)
         if complete:
             manifest["bytes_on_disk"] = dataset_bytes(out)
         run["points_per_s"] = round(run["rows_run"] / run["seconds"], 1) if run["seconds"] else None
@@ -698,7 +713,17 @@ def run_sweep(
 
 def dataset_bytes(out) -> int:
     out = Path(out)
-    return sum(p.stat().st_size for d in (POINTS_DIR, ECON_DIR) for p in (out / d).rglob("*.parquet"))
+    return sum(
+        p.stat().st_size for d in (POINTS_DIR, ECON_DIR) for p in (out / d).rglob("*.parquet")
+    )
 
 
-__all__ = ["Plan", "SpecError", "SweepError", "compute_chunk", "prepare", "read_manifest", "run_sweep"]
+__all__ = [
+    "Plan",
+    "SpecError",
+    "SweepError",
+    "compute_chunk",
+    "prepare",
+    "read_manifest",
+    "run_sweep",
+]

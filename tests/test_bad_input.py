@@ -15,7 +15,10 @@ API_CASES = [
     ({"fuel_lb": 0.0}, "fuel_lb = 0 lb is outside the valid range (0, inf) lb"),
     ({"sweep_deg": 61.0}, "sweep_deg = 61 deg is outside the valid range [0, 60] deg"),
     ({"sweep_deg": -1.0}, "sweep_deg = -1 deg is outside the valid range [0, 60] deg"),
-    ({"altitude_ft": 70000.0}, "altitude_ft = 70,000 ft is outside the valid range [-2,000, 65,616] ft"),
+    (
+        {"altitude_ft": 70000.0},
+        "altitude_ft = 70,000 ft is outside the valid range [-2,000, 65,616] ft",
+    ),
     ({"altitude_ft": float("nan")}, "altitude_ft = nan ft is outside the valid range"),
     ({"mach": 1.0}, "mach = 1 is outside the valid range (0, 1)"),
     ({"mach": 0.0}, "mach = 0 is outside the valid range (0, 1)"),
@@ -46,14 +49,19 @@ def test_array_input_reports_the_offending_element():
 
 
 def test_critical_mach_bad_input():
-    with pytest.raises(ValueError, match=r"sweep_deg = 75 deg is outside the valid range \[0, 60\]"):
+    with pytest.raises(
+        ValueError, match=r"sweep_deg = 75 deg is outside the valid range \[0, 60\]"
+    ):
         critical_mach_from_cp(-0.7, 75.0)
     with pytest.raises(ValueError, match=r"cp_inc = 0.2 is outside the valid range \[-3, 0\)"):
         critical_mach_from_cp(0.2, 35.0)
 
 
 CLI_CASES = [
-    (["--weight-lb", "-400000"], "weight_lb = -400,000 lb is outside the valid range (0, 2,000,000]"),
+    (
+        ["--weight-lb", "-400000"],
+        "weight_lb = -400,000 lb is outside the valid range (0, 2,000,000]",
+    ),
     (["--wing-area-ft2", "0"], "wing_area_ft2 = 0 ft2 is outside the valid range"),
     (["--fuel-lb", "0"], "fuel_lb = 0 lb is outside the valid range (0, inf)"),
     (["--sweep-deg", "75"], "sweep_deg = 75 deg is outside the valid range [0, 60] deg"),
@@ -63,6 +71,8 @@ CLI_CASES = [
     (["--aircraft", "nope"], "aircraft = 'nope' is not a built-in aircraft"),
     (["--engine", "nope"], "engine = 'nope' is not one of this airplane's engines"),
     (["--weight-lb", "heavy"], "argument --weight-lb: invalid float value: 'heavy'"),
+    (["--rating", "max"], "rating = 'max' is not one of: toga, mct"),
+    (["--engines-operating", "0"], "engines_operating = 0 is outside the valid range [1, 2]"),
 ]
 
 
@@ -109,8 +119,16 @@ def test_malformed_airplane_file(tmp_path, text, message):
 @pytest.mark.parametrize(
     ("old", "new", "message"),
     [
-        ("cd0 = 0.020", "cd0 = -0.02", "field polar.cd0 = -0.02 is outside the valid range (0, 0.2]"),
-        ("sweep_deg = 35", "sweep_deg = 80", "field wing.sweep_deg = 80 is outside the valid range"),
+        (
+            "cd0 = 0.020",
+            "cd0 = -0.02",
+            "field polar.cd0 = -0.02 is outside the valid range (0, 0.2]",
+        ),
+        (
+            "sweep_deg = 35",
+            "sweep_deg = 80",
+            "field wing.sweep_deg = 80 is outside the valid range",
+        ),
         ("area_ft2 = 3100", "area_ft2 = 'big'", "field wing.area_ft2 = 'big' must be a number"),
         ("lock_exponent_m = 4 ", "lock_exponent_m = 1 ", "field wave_drag.lock_exponent_m = 1"),
         ("k_induced = 0.045\n", "", "missing field polar.k_induced"),

@@ -54,8 +54,18 @@ def browser():
 def explorer_url():
     port = free_port()
     proc = subprocess.Popen(
-        [sys.executable, "-m", "marimo", "run", "notebooks/explorer.py", "--headless",
-         "--host", "127.0.0.1", "--port", str(port)],
+        [
+            sys.executable,
+            "-m",
+            "marimo",
+            "run",
+            "notebooks/explorer.py",
+            "--headless",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            str(port),
+        ],
         cwd=ROOT,
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
@@ -82,7 +92,10 @@ def explorer_url():
 def mrc_point(*args) -> dict:
     done = subprocess.run(
         [sys.executable, "-m", "mrc_core.cli", "point", "--json", *map(str, args)],
-        capture_output=True, text=True, timeout=300, cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
     )
     assert done.returncode == 0, done.stderr
     return json.loads(done.stdout)
@@ -112,9 +125,7 @@ def test_explorer_follows_weight_and_fuel_law(browser, explorer_url):
     reference = mrc_point()["mrc"]["mach"]
     assert wait_for_mach(page, reference) == f"{reference:.4f}"
 
-    weight = page.locator("input").and_(
-        page.get_by_label("Weight (lb)")
-    )
+    weight = page.locator("input").and_(page.get_by_label("Weight (lb)"))
     weight.fill("350000")
     weight.press("Enter")
     expected = mrc_point("--weight-lb", 350000)["mrc"]["mach"]
@@ -143,7 +154,10 @@ def test_report_renders_offline(browser, tmp_path):
     out = tmp_path / "report.html"
     done = subprocess.run(
         [sys.executable, "-m", "mrc_core.cli", "report", str(folder), "--out", str(out)],
-        capture_output=True, text=True, timeout=300, cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=ROOT,
     )
     assert done.returncode == 0, done.stderr
     context = browser.new_context(viewport={"width": 1500, "height": 1200})
@@ -167,8 +181,8 @@ def test_report_renders_offline(browser, tmp_path):
         drawn = figure.evaluate(
             "f => { const s = f.querySelector('svg, canvas'); if (!s) return 0;"
             " const r = s.getBoundingClientRect();"
-            " return (r.width > 50 && r.height > 50) ? s.querySelectorAll('path, rect, text').length"
-            " : 0; }"
+            " if (r.width <= 50 || r.height <= 50) return 0;"
+            " return s.querySelectorAll('path, rect, text').length; }"
         )
         assert drawn > 5, f"chart {figure.get_attribute('data-chart')} did not draw"
     assert left == [], f"requests left the machine: {left}"

@@ -68,3 +68,10 @@ def test_one_engine_inoperative_reduces_max_level_mach(run_mrc):
     oei = json.loads(run_mrc("point", "--engines-operating", "1", "--json", check=True).stdout)
     assert oei["max_level"]["mach"] is None or oei["max_level"]["mach"] < aeo["mach"]
     assert oei["mrc"]["thrust_margin_lb"] < aeo["thrust_margin_lb"]
+
+
+def test_toga_rating_raises_max_level_mach_and_max_level_is_feasible(run_mrc):
+    mct = json.loads(run_mrc("point", "--json", check=True).stdout)["max_level"]
+    toga = json.loads(run_mrc("point", "--rating", "toga", "--json", check=True).stdout)
+    assert toga["max_level"]["mach"] > mct["mach"]
+    assert mct["thrust_feasible"] and abs(mct["thrust_margin_lb"]) < 1e-3

@@ -46,8 +46,16 @@ def test_status_line_reports_budget():
 
 def test_script_mode_prints_tables():
     done = subprocess.run(
-        [sys.executable, str(NOTEBOOKS / "explorer.py"), "--altitude-ft", "35000",
-         "--weight-lb", "380000", "--fuel-law", "c"],
+        [
+            sys.executable,
+            str(NOTEBOOKS / "explorer.py"),
+            "--altitude-ft",
+            "35000",
+            "--weight-lb",
+            "380000",
+            "--fuel-law",
+            "c",
+        ],
         capture_output=True,
         text=True,
         timeout=180,
@@ -60,7 +68,10 @@ def test_script_mode_prints_tables():
     assert "With / without wave drag" in done.stdout and "Table 4" in done.stdout
     bad = subprocess.run(
         [sys.executable, str(NOTEBOOKS / "explorer.py"), "--weight-lb", "heavy"],
-        capture_output=True, text=True, timeout=180, cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=180,
+        cwd=ROOT,
     )
     assert bad.returncode == 2 and bad.stderr.startswith("error: ")
 
@@ -98,8 +109,12 @@ def test_sweep_browser_logic(tmp_path):
 
     folder = make_sweep(tmp_path)
     shown = sweeps.browse(
-        folder, {"engine": ["hbpr"], "fuel_law": ["d"]}, "altitude_ft", "weight_lb",
-        "mrc_range_nm", "sweep_deg",
+        folder,
+        {"engine": ["hbpr"], "fuel_law": ["d"]},
+        "altitude_ft",
+        "weight_lb",
+        "mrc_range_nm",
+        "sweep_deg",
     )
     assert shown["rows"] == 24
     assert set(shown["best"]["engine"]) == {"hbpr"}

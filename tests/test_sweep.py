@@ -25,7 +25,9 @@ def small_sweep(tmp_path_factory):
     folder = tmp_path_factory.mktemp("small")
     spec = write_spec(folder)
     out = folder / "out"
-    assert pipeline_main(["sweep", str(spec), "--out", str(out), "--chunk-size", "16", "--quiet"]) == 0
+    assert (
+        pipeline_main(["sweep", str(spec), "--out", str(out), "--chunk-size", "16", "--quiet"]) == 0
+    )
     return spec, out
 
 
@@ -194,7 +196,12 @@ cost_index = [20]
     assert points["weight_lb"].to_list() == [300000.0, 350000.0, 400000.0]
     row = points.row(0, named=True)
     assert (row["altitude_ft"], row["wing_area_ft2"], row["sweep_deg"]) == (33000.0, 3100.0, 35.0)
-    assert (row["engine"], row["bpr"], row["fuel_law"], row["wave_drag"]) == ("hbpr", 4.9, "d", True)
+    assert (row["engine"], row["bpr"], row["fuel_law"], row["wave_drag"]) == (
+        "hbpr",
+        4.9,
+        "d",
+        True,
+    )
     assert (row["fuel_lb"], row["reserve_fraction"], row["engines_operating"]) == (161000.0, 0.1, 2)
 
 
@@ -206,53 +213,66 @@ def test_bpr_axis_resolves_engines(tmp_path):
 
 def test_example_specs_are_valid():
     sizes = {p.stem: load_spec(p).n_points for p in (REPO / "pipelines" / "specs").glob("*.toml")}
-    assert {"fig05_altitude", "fig07_weight", "fig10_area", "fig11_sweep", "fig13_bpr"} <= set(sizes)
+    assert {"fig05_altitude", "fig07_weight", "fig10_area", "fig11_sweep", "fig13_bpr"} <= set(
+        sizes
+    )
     assert max(sizes.values()) >= 10_000_000
 
 
 BAD_SPECS = [
-    ("altitude_ft = [30000]", "unknown top-level key 'altitude_ft' (put it under [axes])"),
-    ("colums = ['mrc_mach']", "unknown top-level key 'colums' (did you mean 'columns'?)"),
-    ("[axes]\naltitude = [30000]", "unknown key axes.altitude (did you mean 'altitude_ft'?)"),
-    ("[fixed]\nisa_dev = 5", "unknown key fixed.isa_dev (did you mean 'isa_dev_c'?)"),
-    ("[axes]\nweight_lb = []", "axes.weight_lb is empty"),
+    ("altitude_ft = [30000]", ["unknown top-level key 'altitude_ft' (put it under [axes])"]),
+    ("colums = ['mrc_mach']", ["unknown top-level key 'colums' (did you mean 'columns'?)"]),
+    ("[axes]\naltitude = [30000]", ["unknown key axes.altitude (did you mean 'altitude_ft'?)"]),
+    ("[fixed]\nisa_dev = 5", ["unknown key fixed.isa_dev (did you mean 'isa_dev_c'?)"]),
+    ("[axes]\nweight_lb = []", ["axes.weight_lb is empty"]),
     (
         "[axes]\naltitude_ft = { start = 41000, stop = 25000, step = 2000 }",
-        "the range axes.altitude_ft is reversed (start = 41000 > stop = 25000)",
+        ["the range axes.altitude_ft is reversed (start = 41000 > stop = 25000)"],
     ),
-    ("[axes]\naltitude_ft = { start = 1, stop = 2, step = 0 }", "axes.altitude_ft.step = 0 must be positive"),
+    (
+        "[axes]\naltitude_ft = { start = 1, stop = 2, step = 0 }",
+        ["axes.altitude_ft.step = 0 must be positive"],
+    ),
     (
         "[axes]\naltitude_ft = { start = 1, stop = 2, steps = 1 }",
-        "unknown key 'steps' in the range axes.altitude_ft (did you mean 'step'?)",
+        ["unknown key 'steps' in the range axes.altitude_ft (did you mean 'step'?)"],
+    ),
+    ("[axes]\naltitude_ft = [30000, 70000]", ["axes.altitude_ft: altitude_ft = 70", "valid range"]),
+    ("[axes]\nsweep_deg = [35, 75]", ["axes.sweep_deg: sweep_deg = 75 deg is outside the valid"]),
+    ("[axes]\nweight_lb = [100000]", ["axes.weight_lb: fuel_lb = 161", "burns the airplane's"]),
+    ("[fixed]\nisa_dev_c = 80", ["fixed.isa_dev_c: isa_dev_c = 80 C is outside the valid range"]),
+    (
+        "[axes]\nengine = ['hbr']",
+        ["axes.engine = 'hbr' is not an engine of airplane 'reference' (did you mean 'hbpr'?)"],
     ),
     (
-        "[axes]\naltitude_ft = [30000, 70000]",
-        "axes.altitude_ft: altitude_ft = 70",
+        "[axes]\nbpr = [7.0]",
+        ["axes.bpr = 7 matches no engine of airplane 'reference': hbpr (bpr 4.9), uhbpr (bpr 10)"],
     ),
-    ("[axes]\nsweep_deg = [35, 75]", "axes.sweep_deg: sweep_deg = 75 deg is outside the valid range"),
-    ("[axes]\nweight_lb = [100000]", "axes.weight_lb: fuel_lb = 161000 lb burns the airplane's whole weight"),
-    ("[fixed]\nisa_dev_c = 80", "fixed.isa_dev_c: isa_dev_c = 80 C is outside the valid range [-50, 50] C"),
-    ("[axes]\nengine = ['hbr']", "axes.engine = 'hbr' is not an engine of airplane 'reference' (did you mean 'hbpr'?)"),
-    ("[axes]\nbpr = [7.0]", "axes.bpr = 7 matches no engine of airplane 'reference': hbpr (bpr 4.9)"),
-    ("[axes]\nfuel_law = ['e']", "axes.fuel_law = 'e' is not one of: a, b, c, d"),
-    ("[axes]\nwave_drag = ['yes']", "axes.wave_drag value 'yes' must be true or false"),
-    ("[axes]\ncost_index = [0, 1200]", "axes.cost_index = 1200 is outside the valid range [0, 999]"),
-    ("[axes]\nweight_lb = [3e5, 3e5]", "axes.weight_lb lists 300000 more than once"),
-    ("columns = ['mrc_rnage_nm']", "columns entry 'mrc_rnage_nm' matches no output column (did you mean 'mrc_range_nm'?)"),
-    ("[axes]\nengine = ['hbpr']\nbpr = [4.9]", "give either axes.engine (names) or axes.bpr"),
-    ("aircraft = 'concorde'", "aircraft: aircraft = 'concorde' is not a built-in aircraft"),
-    ("[axes\nweight_lb = 1", "not valid TOML"),
-]  # fmt: skip
+    ("[axes]\nfuel_law = ['e']", ["axes.fuel_law = 'e' is not one of: a, b, c, d"]),
+    ("[axes]\nwave_drag = ['yes']", ["axes.wave_drag value 'yes' must be true or false"]),
+    ("[axes]\ncost_index = [0, 1200]", ["axes.cost_index = 1", "outside the valid range [0, 999]"]),
+    ("[axes]\nweight_lb = [3e5, 3e5]", ["axes.weight_lb lists 300000 more than once"]),
+    (
+        "columns = ['mrc_rnage_nm']",
+        ["columns entry 'mrc_rnage_nm' matches no output column (did you mean 'mrc_range_nm'?)"],
+    ),
+    ("[axes]\nengine = ['hbpr']\nbpr = [4.9]", ["give either axes.engine (names) or axes.bpr"]),
+    ("aircraft = 'concorde'", ["aircraft: aircraft = 'concorde' is not a built-in aircraft"]),
+    ("[axes\nweight_lb = 1", ["not valid TOML"]),
+    ("chunk_size = 0", ["chunk_size = 0 is outside the valid range"]),
+]
 
 
-@pytest.mark.parametrize("text, message", BAD_SPECS)
-def test_bad_spec_is_refused_with_one_message(tmp_path, capsys, text, message):
+@pytest.mark.parametrize("text, messages", BAD_SPECS)
+def test_bad_spec_is_refused_with_one_message(tmp_path, capsys, text, messages):
     spec = write_spec(tmp_path, text + "\n")
     out = tmp_path / "out"
     assert pipeline_main(["sweep", str(spec), "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and err.count("\n") == 1, err
-    assert message in err
+    for message in messages:
+        assert message in err
     assert not out.exists()  # validated before anything is written
 
 
@@ -300,13 +320,19 @@ def test_bad_options(tmp_path, capsys):
     both = ["sweep", str(spec), "--out", "x", "--workers", "2", "--scheduler", "tcp://h:1"]
     assert pipeline_main(both) == 2
     assert "not allowed with argument" in capsys.readouterr().err
+    big = ["sweep", str(spec), "--out", str(tmp_path / "o"), "--chunk-size", "5000000"]
+    assert pipeline_main(big) == 2
+    assert "of memory per chunk; use at most" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
     assert pipeline_main(["sweep", str(tmp_path / "missing.toml"), "--out", "x"]) == 2
     assert "cannot be read" in capsys.readouterr().err
 
 
 @pytest.fixture
 def tiny(tmp_path):
-    spec = write_spec(tmp_path, "[axes]\nweight_lb = [3e5, 3.5e5, 4e5, 4.5e5]\ncost_index = [0, 50]\n")
+    spec = write_spec(
+        tmp_path, "[axes]\nweight_lb = [3e5, 3.5e5, 4e5, 4.5e5]\ncost_index = [0, 50]\n"
+    )
     out = tmp_path / "out"
     run_sweep(spec, out, chunk_size=2, backend="numpy")
     return spec, out

@@ -98,7 +98,11 @@ def test_killed_worker_loses_and_duplicates_nothing(reference, tmp_path):
         def sweep():
             try:
                 result["manifest"] = run_sweep(
-                    spec, out, scheduler=cluster.scheduler_address, chunk_size=CHUNK, backend="numpy"
+                    spec,
+                    out,
+                    scheduler=cluster.scheduler_address,
+                    chunk_size=CHUNK,
+                    backend="numpy",
                 )
             except Exception as error:  # noqa: BLE001 - reported by the assertion below
                 result["error"] = error
