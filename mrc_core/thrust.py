@@ -29,26 +29,3 @@ def thrust_available_n(
     lapse = 1.0 + d1 * v + d2 * v**2
     return engines_operating * static_thrust_n * np.asarray(sigma) ** sigma_exponent * lapse
 
-
-def thrust_available_mach_derivative_n(
-    sigma,
-    speed_of_sound_m_s,
-    mach,
-    *,
-    static_thrust_n,
-    d1,
-    d2,
-    engines_operating=2,
-    sigma_exponent=0.7,
-    speed_unit="ft/s",
-):
-    """∂T_a/∂M of eq 24 at constant altitude, newtons per unit Mach."""
-    scale = np.asarray(speed_of_sound_m_s) / SPEED_UNITS_M_S[speed_unit]
-    v = scale * np.asarray(mach, dtype=float)
-    return (
-        engines_operating
-        * static_thrust_n
-        * np.asarray(sigma) ** sigma_exponent
-        * (d1 + 2.0 * d2 * v)
-        * scale
-    )
