@@ -173,27 +173,414 @@ def _params_at(f, law, i):
     )
 
 
+@njit(error_model="numpy", nogil=True, cache=True)
+def _robust_point(fields, law, wave, ratio, i, what, mach, ok, iters):
+    """The robust scalar path (exactly `solver.py`) for point i, written to the outputs."""
+    p = _params_at(fields, law, i)
+    w = _at(wave, i)
+    m0, ok0, it0 = _mrc_point(p, w)
+    mach[0, i] = m0
+    ok[0, i] = ok0
+    iters[0, i] = it0
+    if what >= 1:
+        m1, ok1, it1 = _lrc_point(p, w, m0, ok0, it0)
+        mach[1, i] = m1
+        ok[1, i] = ok1
+        iters[1, i] = it1
+    if what >= 2:
+        r = _at(ratio, i)
+        m2, ok2, it2 = _econ_point(p, w, r, m0, ok0, it0)
+        mach[2, i] = m2
+        ok[2, i] = ok2
+        iters[2, i] = it2
+
+
 @njit(parallel=True, **_JIT)
 def _kernel(fields, law, wave, ratio, size, what, mach, ok, iters):
-    """what: 0 = MRC only, 1 = MRC + LRC, 2 = MRC + LRC + ECON. Outputs are (3, size)."""
+    """Robust path for every point. what: 0 = MRC, 1 = + LRC, 2 = + ECON. Outputs (3, size)."""
     for i in prange(size):
-        p = _params_at(fields, law, i)
-        w = _at(wave, i)
-        m0, ok0, it0 = _mrc_point(p, w)
-        mach[0, i] = m0
-        ok[0, i] = ok0
-        iters[0, i] = it0
+        _robust_point(fields, law, wave, ratio, i, what, mach, ok, iters)
+
+
+@njit(parallel=True, **_JIT)
+def _fallback_kernel(fields, law, wave, ratio, index, what, mach, ok, iters):
+    """Robust path for the points in `index` (those the fast path did not verify)."""
+    for t in prange(index.shape[0]):
+        _robust_point(fields, law, wave, ratio, index[t], what, mach, ok, iters)
+
+
+# ---------------------------------------------------------------------------------------------
+# Fast path: pow-free residuals, fixed-count Newton in lockstep over chunks, per-point checks
+# ---------------------------------------------------------------------------------------------
+
+_CHUNK = 256  # points per lockstep chunk (its scratch stays in L1/L2)
+_FREE_STEPS = 3  # Newton steps on the wave-free g from the analytic guess (A4/A9)
+_MODEL_STEPS = 8  # Newton steps on the polynomial start model of the wave-drag root
+_WAVE_STEPS = 5  # Newton steps on g with wave drag from the model start
+_LRC_STEPS = 5  # from the quadratic model of H about MRC
+_ECON_STEPS = 8  # from the linear model of dH/dM about MRC (the root may be far above)
+_MARGIN = 1e-9  # relative margin on signs the robust path would evaluate (else: fall back)
+_LRC_GAP = 1.0 / LRC_SAR_FRACTION - 1.0
+_FAST_FLAGS = {"contract"}
+_FAST_JIT = {"error_model": "numpy", "cache": True, "nogil": True, "fastmath": _FAST_FLAGS}
+
+# scratch rows of one chunk: the point's parameters, then working values
+_K, _CD0, _KI, _KC, _PG, _C0, _E, _FSK, _Z, _LM, _N, _W, _CR = range(13)
+_M, _LO, _START, _GF, _G1F, _STEP, _ITC, _ST, _TOP, _ITW = range(13, 23)
+_MMRC, _SMRC, _G1MRC, _SCALE, _BASE, _TARGET, _ITL, _CC, _WHY = range(23, 32)
+_G, _G1, _S, _S1, _PSI, _X, _X1, _RHO, _HI, _GLO, _XLO = range(32, 43)
+_U, _BW, _AL, _MD = range(43, 47)
+_NROWS = 47
+
+
+@njit(**_FAST_JIT)
+def _load(src, dst, i0, nb):
+    """dst[:nb] = the chunk's values of a per-point field (or its one shared value)."""
+    if src.shape[0] == 1:
+        v = src[0]
+        for j in range(nb):
+            dst[j] = v
+    else:
+        for j in range(nb):
+            dst[j] = src[i0 + j]
+
+
+@njit(**_FAST_JIT)
+def _eval_g(sc, nb, row, wave_mode, law):
+    """g = H'/φ = ψ·s + s' (s = R/M, ψ = φ'/φ) and g' at the Mach of scratch row `row`.
+
+    Writes rows _G, _G1, _S, _S1, _PSI, _X, _X1 (x, x' the wave bracket). Same root as
+    `objective.mrc_residual` (φ > 0) but no transcendental: for Prandtl–Glauert off and an
+    integer Lock exponent m in 2..6 (the caller checks both). Wave drag: `wave_mode` 0 off,
+    1 on, 2 as the point's `wave`. One vectorisable loop over the chunk.
+    """
+    mach_row = sc[row]
+    kk, cd0, ki, kc, c0, ee, fsk, zz, lm, nn, ww = (
+        sc[_K], sc[_CD0], sc[_KI], sc[_KC], sc[_C0], sc[_E], sc[_FSK], sc[_Z], sc[_LM], sc[_N],
+        sc[_W],
+    )
+    out_g, out_g1, out_s, out_s1 = sc[_G], sc[_G1], sc[_S], sc[_S1]
+    out_psi, out_x, out_x1 = sc[_PSI], sc[_X], sc[_X1]
+    for j in range(nb):
+        mach = mach_row[j]
+        k = kk[j]
+        m = lm[j]
+        wave = 0.0 if wave_mode == 0 else (1.0 if wave_mode == 1 else ww[j])
+        inv = 1.0 / mach
+        inv2 = inv * inv
+        kck = kc[j] * k
+        kik = ki[j] * k * k
+        s = cd0[j] * mach + kck * inv + kik * inv2 * inv
+        s1 = cd0[j] - kck * inv2 - 3.0 * kik * inv2 * inv2
+        s2 = 2.0 * kck * inv2 * inv + 12.0 * kik * inv2 * inv2 * inv
+        ek = ee[j] * k
+        f = fsk[j]
+        x = mach - c0[j] + ek * inv2 + f * inv
+        x1 = 1.0 - 2.0 * ek * inv2 * inv - f * inv2
+        x2 = 6.0 * ek * inv2 * inv2 + 2.0 * f * inv2 * inv
+        on = x > 0.0 and wave > 0.0
+        xp = x if on else 0.0
+        zw = zz[j] if on else 0.0
+        xx = xp * xp
+        pm2 = 1.0 if m == 2.0 else (xp if m == 3.0 else (xx if m == 4.0 else xx * (xp if m == 5.0 else xx)))
+        pm1 = pm2 * xp
+        # wave share of s: z·x^m·M
+        zm = zw * m
+        s += zw * pm1 * xp * mach
+        s1 += zw * pm1 * xp + zm * pm1 * x1 * mach
+        s2 += zm * ((m - 1.0) * pm2 * x1 * x1 * mach + pm1 * x2 * mach + 2.0 * pm1 * x1)
+        if law == 3:
+            q = 1.0 / (1.0 + mach)
+            psi = nn[j] * q
+            psi1 = -psi * q
+        elif law == 2:
+            psi = nn[j] * inv
+            psi1 = -psi * inv
+        else:
+            psi = 0.0
+            psi1 = 0.0
+        out_g[j] = psi * s + s1
+        out_g1[j] = psi1 * s + psi * s1 + s2
+        out_s[j] = s
+        out_s1[j] = s1
+        out_psi[j] = psi
+        out_x[j] = x
+        out_x1[j] = x1
+
+
+@njit(**_FAST_JIT)
+def _eval_rho(sc, nb, row, law):
+    """Row _RHO = φ(M)/φ(M_MRC) at the Mach of row `row` (1 for laws a, b), by series:
+    log r = 2·atanh((r−1)/(r+1)), exp(t) = exp(t/16)^16. Vectorisable; relative error ≲ 1e-14
+    for r = base ratio in [0.5, 2], which moves LRC/ECON roots by ≲ 1e-13."""
+    mach_row, base, nn, out = sc[row], sc[_BASE], sc[_N], sc[_RHO]
+    if law != 2 and law != 3:
+        for j in range(nb):
+            out[j] = 1.0
+        return
+    shift = 1.0 if law == 3 else 0.0
+    yy, y2, poly = sc[_U], sc[_BW], sc[_AL]
+    for j in range(nb):
+        r = (mach_row[j] + shift) / base[j]
+        y = (r - 1.0) / (r + 1.0)
+        yy[j] = y
+        y2[j] = y * y
+        poly[j] = 1.0 / 25.0
+    for i in range(11, -1, -1):  # atanh series (loops over points innermost: they vectorise)
+        coef = 1.0 / (2.0 * i + 1.0)
+        for j in range(nb):
+            poly[j] = poly[j] * y2[j] + coef
+    for j in range(nb):
+        u = 0.125 * nn[j] * yy[j] * poly[j]
+        yy[j] = u
+        out[j] = 1.0 + u * 0.1
+    for i in range(9, 0, -1):  # exp(u) by Horner
+        coef = 1.0 / i
+        for j in range(nb):
+            out[j] = 1.0 + out[j] * yy[j] * coef
+    for j in range(nb):
+        ex = out[j] * out[j]
+        ex = ex * ex
+        ex = ex * ex
+        out[j] = ex * ex
+
+
+@njit(parallel=True, **_FAST_JIT)
+def _fast_kernel(fields, law, wave, ratio, size, what, mach, ok, iters, fallback):
+    """Lockstep fast path over chunks of points; fallback[i] > 0 where point i failed a check
+    (the stage: 1 free MRC, 2 wave MRC, 3 LRC, 4 ECON) and must be solved robustly."""
+    nchunk = (size + _CHUNK - 1) // _CHUNK
+    for c in prange(nchunk):
+        i0 = c * _CHUNK
+        nb = min(_CHUNK, size - i0)
+        sc = np.empty((_NROWS, _CHUNK))
+        _load(fields[0], sc[0], i0, nb)
+        _load(fields[1], sc[1], i0, nb)
+        _load(fields[2], sc[2], i0, nb)
+        _load(fields[3], sc[3], i0, nb)
+        _load(fields[4], sc[4], i0, nb)
+        _load(fields[5], sc[5], i0, nb)
+        _load(fields[6], sc[6], i0, nb)
+        _load(fields[7], sc[7], i0, nb)
+        _load(fields[8], sc[8], i0, nb)
+        _load(fields[9], sc[9], i0, nb)
+        _load(fields[10], sc[10], i0, nb)
+        _load(wave, sc[_W], i0, nb)
+        _load(ratio, sc[_CR], i0, nb)
+        kk, cd0, ki, pg, c0 = sc[_K], sc[_CD0], sc[_KI], sc[_PG], sc[_C0]
+        ee, fsk, lm, nn, ww, cr = sc[_E], sc[_FSK], sc[_LM], sc[_N], sc[_W], sc[_CR]
+        mm, lo, start, gf, g1f, step = sc[_M], sc[_LO], sc[_START], sc[_GF], sc[_G1F], sc[_STEP]
+        itc, st, top, itw, why = sc[_ITC], sc[_ST], sc[_TOP], sc[_ITW], sc[_WHY]
+        m_mrc, s_mrc, g1_mrc, scale_mrc = sc[_MMRC], sc[_SMRC], sc[_G1MRC], sc[_SCALE]
+        base_mrc, target, itl, cc = sc[_BASE], sc[_TARGET], sc[_ITL], sc[_CC]
+        gg, g1v, sv, s1v, psiv, xv, x1v, rho = (
+            sc[_G], sc[_G1], sc[_S], sc[_S1], sc[_PSI], sc[_X], sc[_X1], sc[_RHO]
+        )
+        hi = sc[_HI]
+
+        # ---- wave-free MRC from the analytic guess (st: 0 fall back, 1 solved, 2 wave root)
+        mach_md, u_row = sc[_MD], sc[_U]
+        for j in range(nb):
+            md = math.sqrt(kk[j] * math.sqrt(ki[j] / cd0[j]))
+            mach_md[j] = md
+            lo[j] = 0.5 * md
+            hi[j] = M_HI
+            if law == 2:
+                guess = math.sqrt(math.sqrt((3.0 - nn[j]) / (1.0 + nn[j]))) * md
+            else:
+                guess = math.sqrt(math.sqrt(3.0)) * md
+            mm[j] = guess
+            itc[j] = 0.0
+            m = lm[j]
+            m_ok = m == 2.0 or m == 3.0 or m == 4.0 or m == 5.0 or m == 6.0
+            good = pg[j] == 0.0 and m_ok and cd0[j] > 0.0 and ki[j] > 0.0 and kk[j] > 0.0
+            st[j] = 1.0 if good else 0.0
+        if law == 3:  # A9 with the local exponent of (1+M)^n, three times (solver.free_mrc_guess)
+            for _ in range(3):
+                for j in range(nb):
+                    guess = mm[j]
+                    n_eff = nn[j] * guess / (1.0 + guess)
+                    mm[j] = math.sqrt(math.sqrt((3.0 - n_eff) / (1.0 + n_eff))) * mach_md[j]
+        for it in range(1, _FREE_STEPS + 1):
+            _eval_g(sc, nb, _M, 0, law)
+            for j in range(nb):
+                d = gg[j] / g1v[j]
+                mm[j] -= d
+                step[j] = d
+                g1f[j] = g1v[j]
+                itc[j] = it if (itc[j] == 0.0 and abs(d) <= TOLERANCE) else itc[j]
+        _eval_g(sc, nb, _LO, 0, law)
+        for j in range(nb):
+            top[j] = gg[j]  # g at lo
+        _eval_g(sc, nb, _HI, 0, law)
+        for j in range(nb):
+            g_lo = top[j]
+            g_hi = gg[j]
+            x = mm[j]
+            xb = x - c0[j] + ee[j] * kk[j] / (x * x) + fsk[j] / x
+            free_ok = abs(step[j]) <= TOLERANCE and x > lo[j] and x < M_HI
+            free_ok = free_ok and g_lo < 0.0 and g_hi > 0.0
+            has_wave = ww[j] > 0.0
+            beyond = g_lo < 0.0 and g_hi < 0.0 and has_wave
+            # at the free root: no wave drag there → it is the answer; else the wave-drag root
+            # lies below it (or below M_HI when the free root is beyond M_HI)
+            s_free = 1.0 if (not has_wave or xb < -1e-12) else (2.0 if xb > 1e-12 else 0.0)
+            s_new = s_free if free_ok else (2.0 if beyond else 0.0)
+            st[j] = s_new if st[j] == 1.0 else 0.0
+            why[j] = 1.0 if st[j] == 0.0 else 0.0
+            start[j] = x if free_ok else M_HI
+            gf[j] = 0.0 if free_ok else g_hi
+            g1f[j] = g1f[j] if free_ok else g1v[j]
+            itc[j] = itc[j] if free_ok else 0.0
+            mm[j] = x if free_ok else M_HI
+        any_wave = False
+        for j in range(nb):
+            any_wave |= st[j] == 2.0
+        if any_wave:
+            # start model: g ≈ G_f − a·(start − M) + W·u^(m−1), x ≈ x_s·u linear about the
+            # start; its root u in (0, 1] by Newton (convex and increasing, from u = 1)
+            _eval_g(sc, nb, _START, 1, law)
+            big_w, al_row = sc[_BW], sc[_AL]
+            for j in range(nb):
+                big_w[j] = gg[j] - gf[j]
+                al_row[j] = g1f[j] * xv[j] / x1v[j]
+                u_row[j] = 1.0
+                # the wave residual at the bracket top must be clearly > 0 (robust path's sign)
+                top[j] = gg[j] - _MARGIN * (abs(psiv[j] * sv[j]) + abs(s1v[j]))
+                itw[j] = 0.0
+            for _ in range(_MODEL_STEPS):
+                for j in range(nb):
+                    u = u_row[j]
+                    p = lm[j] - 1.0
+                    uu = u * u
+                    up1 = 1.0 if p == 1.0 else (u if p == 2.0 else (uu if p == 3.0 else uu * (u if p == 4.0 else uu)))
+                    bw = big_w[j]
+                    al = al_row[j]
+                    u_row[j] = u - (bw * up1 * u + al * u - (al - gf[j])) / (p * bw * up1 + al)
+            for j in range(nb):
+                s0 = start[j]
+                length = xv[j] / x1v[j]
+                u = min(max(u_row[j], 0.0), 1.0)
+                m0 = s0 - length * (1.0 - u)
+                ok0 = m0 > lo[j] and m0 < s0 and x1v[j] > 0.0
+                mm[j] = m0 if (ok0 and st[j] == 2.0) else s0
+            # the residual with wave drag at lo (the robust bracket's low end unless the
+            # onset lies above lo) must be clearly < 0
+            _eval_g(sc, nb, _LO, 1, law)
+            for j in range(nb):
+                sc[_GLO, j] = gg[j] + _MARGIN * (abs(psiv[j] * sv[j]) + abs(s1v[j]))
+                sc[_XLO, j] = xv[j]
+            for it in range(1, _WAVE_STEPS + 1):
+                _eval_g(sc, nb, _M, 1, law)
+                for j in range(nb):
+                    d = gg[j] / g1v[j] if st[j] == 2.0 else 0.0  # free roots stay put
+                    mm[j] -= d
+                    step[j] = d
+                    itw[j] = it if (itw[j] == 0.0 and abs(d) <= TOLERANCE) else itw[j]
+            for j in range(nb):
+                x = mm[j]
+                xb = x - c0[j] + ee[j] * kk[j] / (x * x) + fsk[j] / x
+                disc = max(4.0 * c0[j] * c0[j] - 12.0 * fsk[j], 0.0)
+                m_star = (2.0 * c0[j] + math.sqrt(disc)) / 6.0
+                cubic = ((m_star - c0[j]) * m_star + fsk[j]) * m_star + ee[j] * kk[j]
+                # solver.onset_mach: the bracket's low end is the onset where the cubic dips
+                # below zero and the onset is above lo (there x(root) > 0 and root > M* put
+                # the root above the onset, as the cubic increases beyond M*), else lo
+                dips = m_star < start[j] and cubic < 0.0
+                onset_above_lo = dips and (lo[j] < m_star or sc[_XLO, j] < 0.0)
+                above_low_end = (xb > 1e-12 and x > m_star) if onset_above_lo else True
+                low_sign = True if onset_above_lo else sc[_GLO, j] < 0.0
+                good = abs(step[j]) <= TOLERANCE and x > lo[j] and x < start[j]
+                good = good and above_low_end and low_sign and top[j] > 0.0
+                wave_pt = st[j] == 2.0
+                st[j] = (1.0 if good else 0.0) if wave_pt else st[j]
+                why[j] = 2.0 if (wave_pt and not good) else why[j]
+                itc[j] = itc[j] + itw[j] if wave_pt else itc[j]
+        for j in range(nb):
+            good = st[j] == 1.0
+            mach[0, i0 + j] = mm[j] if good else math.nan
+            ok[0, i0 + j] = good
+            iters[0, i0 + j] = np.int64(itc[j])
         if what >= 1:
-            m1, ok1, it1 = _lrc_point(p, w, m0, ok0, it0)
-            mach[1, i] = m1
-            ok[1, i] = ok1
-            iters[1, i] = it1
+            # at MRC (in units of φ(M_MRC)): s, g', the size of H'/φ's terms, φ's base
+            for j in range(nb):
+                m_mrc[j] = mm[j] if st[j] == 1.0 else 0.9
+            _eval_g(sc, nb, _MMRC, 2, law)
+            for j in range(nb):
+                x = m_mrc[j]
+                s = sv[j]
+                s_mrc[j] = s
+                g1_mrc[j] = g1v[j]
+                scale_mrc[j] = abs(psiv[j] * s) + abs(s1v[j])
+                base_mrc[j] = 1.0 + x if law == 3 else x
+                target[j] = s / LRC_SAR_FRACTION
+                guess = min(x + math.sqrt(2.0 * _LRC_GAP * s / g1v[j]), M_HI)
+                mm[j] = guess if guess > x else min(1.03 * x, M_HI)
+                itl[j] = 0.0
+            # LRC: ρ·s − s_MRC/0.99 = 0 (H − H_MRC/0.99 over φ_MRC), slope ρ·g
+            for it in range(1, _LRC_STEPS + 1):
+                _eval_g(sc, nb, _M, 2, law)
+                _eval_rho(sc, nb, _M, law)
+                for j in range(nb):
+                    d = (rho[j] * sv[j] - target[j]) / (rho[j] * gg[j])
+                    mm[j] -= d
+                    step[j] = d
+                    itl[j] = it if (itl[j] == 0.0 and abs(d) <= TOLERANCE) else itl[j]
+            _eval_g(sc, nb, _HI, 2, law)
+            _eval_rho(sc, nb, _HI, law)
+            for j in range(nb):
+                x = mm[j]
+                good = st[j] == 1.0 and abs(step[j]) <= TOLERANCE and x > m_mrc[j]
+                good = good and x < M_HI and rho[j] * sv[j] - target[j] > _MARGIN * target[j]
+                mach[1, i0 + j] = x if good else math.nan
+                ok[1, i0 + j] = good
+                iters[1, i0 + j] = np.int64(itc[j] + itl[j])
+                why[j] = 3.0 if (st[j] == 1.0 and not good) else why[j]
+                st[j] = 1.0 if good else 0.0
         if what >= 2:
-            r = _at(ratio, i)
-            m2, ok2, it2 = _econ_point(p, w, r, m0, ok0, it0)
-            mach[2, i] = m2
-            ok[2, i] = ok2
-            iters[2, i] = it2
+            if law == 2 or law == 3:
+                for j in range(nb):  # one pow per point: φ(M_MRC)
+                    cc[j] = cr[j] / base_mrc[j] ** nn[j]
+            else:
+                for j in range(nb):
+                    cc[j] = cr[j]
+            for j in range(nb):
+                x = m_mrc[j]
+                guess = min(x + cc[j] / (x * x * g1_mrc[j]), M_HI)
+                mm[j] = guess if guess > x else min(1.02 * x, M_HI)
+                itl[j] = 0.0
+            # ECON: ρ·g − ĉ/(φ_MRC·M²) = 0 (H' − ĉ/M² over φ_MRC)
+            for it in range(1, _ECON_STEPS + 1):
+                _eval_g(sc, nb, _M, 2, law)
+                _eval_rho(sc, nb, _M, law)
+                for j in range(nb):
+                    inv = 1.0 / mm[j]
+                    ci2 = cc[j] * inv * inv
+                    g = gg[j]
+                    d = (rho[j] * g - ci2) / (rho[j] * (psiv[j] * g + g1v[j]) + 2.0 * ci2 * inv)
+                    mm[j] -= d
+                    step[j] = d
+                    itl[j] = it if (itl[j] == 0.0 and abs(d) <= TOLERANCE) else itl[j]
+            _eval_g(sc, nb, _HI, 2, law)
+            _eval_rho(sc, nb, _HI, law)
+            for j in range(nb):
+                x = mm[j]
+                x0 = m_mrc[j]
+                slope_hi = rho[j] * gg[j]
+                ci_hi = cc[j] / (M_HI * M_HI)
+                at_mrc = cr[j] == 0.0
+                # a cost term lost in the rounding of H'(M_MRC) is left to the robust path
+                clear = cc[j] / (x0 * x0) > _MARGIN * scale_mrc[j]
+                good = abs(step[j]) <= TOLERANCE and x > x0 and x < M_HI and clear
+                good = good and slope_hi - ci_hi > _MARGIN * max(abs(slope_hi), ci_hi)
+                good = st[j] == 1.0 and (at_mrc or good)
+                mach[2, i0 + j] = (x0 if at_mrc else x) if good else math.nan
+                ok[2, i0 + j] = good
+                iters[2, i0 + j] = np.int64(itc[j] + (0.0 if at_mrc else itl[j]))
+                why[j] = 4.0 if (st[j] == 1.0 and not good) else why[j]
+                st[j] = 1.0 if good else 0.0
+        for j in range(nb):
+            fallback[i0 + j] = np.int8(0.0 if st[j] == 1.0 else why[j])
 
 
 def _flat(value, shape):
@@ -204,11 +591,7 @@ def _flat(value, shape):
     return np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(-1)
 
 
-def solve_mrc_lrc_econ(params: Params, wave, cost_ratio=None, *, lrc=True) -> dict[str, Root]:
-    """MRC, LRC and (with `cost_ratio`) ECON roots, as `cruise.solve_speeds` returns them.
-
-    `lrc=False` (and no cost ratio) solves MRC alone.
-    """
+def _solve(params: Params, wave, cost_ratio, lrc, fast) -> dict[str, Root]:
     arrays = [np.asarray(getattr(params, name), dtype=np.float64) for name in _FLOAT_FIELDS]
     wave = np.asarray(wave, dtype=np.float64)
     extra = [] if cost_ratio is None else [np.asarray(cost_ratio, dtype=np.float64)]
@@ -221,9 +604,53 @@ def solve_mrc_lrc_econ(params: Params, wave, cost_ratio=None, *, lrc=True) -> di
     mach = np.empty((rows, size))
     ok = np.empty((rows, size), dtype=np.bool_)
     iters = np.empty((rows, size), dtype=np.int64)
-    _kernel(fields, np.int64(params.law), _flat(wave, shape), ratio, size, what, mach, ok, iters)
+    law = np.int64(params.law)
+    wave = _flat(wave, shape)
+    if fast:
+        fallback = np.empty(size, dtype=np.int8)
+        _fast_kernel(fields, law, wave, ratio, size, what, mach, ok, iters, fallback)
+        index = np.flatnonzero(fallback)
+        if index.size:
+            _fallback_kernel(fields, law, wave, ratio, index, what, mach, ok, iters)
+    else:
+        _kernel(fields, law, wave, ratio, size, what, mach, ok, iters)
     names = ("mrc", "lrc", "econ")[:rows]
     return {
         name: Root(mach[j].reshape(shape), ok[j].reshape(shape), iters[j].reshape(shape))
         for j, name in enumerate(names)
     }
+
+
+def solve_mrc_lrc_econ(params: Params, wave, cost_ratio=None, *, lrc=True) -> dict[str, Root]:
+    """MRC, LRC and (with `cost_ratio`) ECON roots, as `cruise.solve_speeds` returns them.
+
+    `lrc=False` (and no cost ratio) solves MRC alone. The fast path solves every point; the
+    points it cannot verify are re-solved by the robust path (`solver.py`'s algorithm).
+    """
+    return _solve(params, wave, cost_ratio, lrc, True)
+
+
+def solve_mrc_lrc_econ_robust(params: Params, wave, cost_ratio=None, *, lrc=True):
+    """`solve_mrc_lrc_econ` by the robust path alone (the same iterations as `solver.py`)."""
+    return _solve(params, wave, cost_ratio, lrc, False)
+
+
+def fallback_mask(params: Params, wave, cost_ratio=None, *, lrc=True) -> np.ndarray:
+    """Where the fast path hands a point to the robust path (for tests and diagnostics): 0 where
+    it does not, else the stage that failed its checks (1 free MRC, 2 wave MRC, 3 LRC, 4 ECON)."""
+    arrays = [np.asarray(getattr(params, name), dtype=np.float64) for name in _FLOAT_FIELDS]
+    wave = np.asarray(wave, dtype=np.float64)
+    extra = [] if cost_ratio is None else [np.asarray(cost_ratio, dtype=np.float64)]
+    shape = np.broadcast_shapes(*(a.shape for a in arrays), wave.shape, *(a.shape for a in extra))
+    size = int(np.prod(shape))
+    fields = tuple(_flat(a, shape) for a in arrays)
+    ratio = _flat(extra[0], shape) if extra else np.zeros(1)
+    what = 2 if extra else (1 if lrc else 0)
+    out = np.empty((what + 1, size))
+    ok = np.empty((what + 1, size), dtype=np.bool_)
+    iters = np.empty((what + 1, size), dtype=np.int64)
+    fallback = np.empty(size, dtype=np.int8)
+    _fast_kernel(
+        fields, np.int64(params.law), _flat(wave, shape), ratio, size, what, out, ok, iters, fallback
+    )
+    return fallback.reshape(shape)

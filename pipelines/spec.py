@@ -31,6 +31,7 @@ import fnmatch
 import hashlib
 import json
 import math
+import re
 import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -383,6 +384,12 @@ def spec_from_dict(data: dict, source: str = "<spec>", base_dir=None) -> Spec:
     else:
         engine_source = "default"
         values["engine"] = [aircraft.default_engine]
+    for name in values["engine"]:
+        if not re.fullmatch(r"[a-z0-9][a-z0-9_.+-]*", name):
+            raise SpecError(
+                f"{src}: engine name {name!r} cannot be a partition directory (engine={name}/); "
+                "use letters, digits, '_', '.', '+' or '-'"
+            )
     for name in values.get("fuel_law", []):
         if name not in FUEL_LAWS:
             raise SpecError(

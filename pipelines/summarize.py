@@ -70,17 +70,14 @@ def best_designs(
         metric = f"{point}_{field}"
         others = [c for c in needed[:2] if c != metric]
         cols = keep + [metric] + others
-        query = (
-            lf.filter(condition & pl.col(metric).is_not_null())
-            .select(by + cols)
-            .group_by(by)
-            .agg(pl.col(cols).top_k_by(metric, 1).first())
-            .with_columns(pl.lit(label).alias("best_by"))
-        )
+        query = lf.filter(condition & pl.col(metric).is_not_null()).select(by + cols)
+        best = pl.col(cols).top_k_by(metric, 1).first()
+        query = query.group_by(by).agg(best) if by else query.select(best)
+        query = query.with_columns(pl.lit(label).alias("best_by"))
         frames.append(query)
     result = pl.concat(frames, how="diagonal").collect(engine="streaming")
     order = by + ["best_by"] + [c for c in result.columns if c not in by and c != "best_by"]
-    return result.select(order).sort(by + ["best_by"], descending=[False] * len(by) + [False])
+    return result.select(order).sort(by + ["best_by"])
 
 
 def _format(value) -> str:
@@ -99,17 +96,21 @@ def run_summarize(args) -> int:
     if args.json:
         print(json.dumps(table.to_dicts()))
         return 0
-    from rich.console import Console
-    from rich.table import Table
-
     manifest = read_manifest(args.dir)
     title = f"best {args.point.upper()} designs in {args.dir}"
     if manifest.get("status") != "complete":
-        title += " (sweep not complete)"
-    view = Table(title=title)
-    for column in table.columns:
-        view.add_column(column, justify="left" if table.schema[column] == pl.String else "right")
-    for row in table.iter_rows():
-        view.add_row(*(_format(v) for v in row))
-    Console().print(view)
+        title += " (sweep not complete: committed chunks only)"
+    print(title)
+    pt = args.point
+    for row in table.iter_rows(named=True):
+        group = " ".join(f"{c}={_format(row[c])}" for c in by) or "all points"
+        metric = f"{pt}_range_nm" if row["best_by"] == "range" else f"{pt}_sar_nm_per_1000lb"
+        unit = "nm" if row["best_by"] == "range" else "nm/1000 lb"
+        head = f"{group}  best {row['best_by']}: {_format(row[metric])} {unit}"
+        if f"{pt}_mach" in row:
+            head += f" at M {row[f'{pt}_mach']:.4f}"
+        design = " ".join(
+            f"{c}={_format(row[c])}" for c in DESIGN_COLUMNS[1:] if c in row and c not in by
+        )
+        print(f"  {head}  (point {row['point_id']}: {design})")
     return 0

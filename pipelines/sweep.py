@@ -104,7 +104,11 @@ class Plan:
     @property
     def chunks(self) -> list[Chunk]:
         return _chunks(
-            self.spec.axes["engine"], self.spec.axes["fuel_law"], self.group_size, self.chunk_size
+            self.spec.axes["engine"],
+            self.spec.axes["fuel_law"],
+            len(self.spec.axes["wave_drag"]),
+            self.group_size,
+            self.chunk_size,
         )
 
     @property
@@ -123,15 +127,19 @@ class Plan:
 
 
 @lru_cache(maxsize=8)
-def _chunks(engines, laws, group_size, chunk_size) -> list[Chunk]:
+def _chunks(engines, laws, n_wave, group_size, chunk_size) -> list[Chunk]:
+    """Contiguous point-id ranges; a chunk never spans two partitions nor both drag models
+    (wave_drag is the next axis, so each chunk solves with one wave-drag setting)."""
     chunks = []
     group = 0
+    block = group_size // n_wave
     for engine in engines:
         for law in laws:
-            base = group * group_size
-            for start in range(0, group_size, chunk_size):
-                stop = min(start + chunk_size, group_size)
-                chunks.append(Chunk(len(chunks), engine, law, group, base + start, base + stop))
+            for w in range(n_wave):
+                base = group * group_size + w * block
+                for start in range(0, block, chunk_size):
+                    stop = min(start + chunk_size, block)
+                    chunks.append(Chunk(len(chunks), engine, law, group, base + start, base + stop))
             group += 1
     return chunks
 
@@ -193,14 +201,23 @@ def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pa.Table, pa.Table | None]:
         weight_lb=axes["weight_lb"],
         wing_area_ft2=axes["wing_area_ft2"],
         sweep_deg=axes["sweep_deg"],
-        wave_drag=axes["wave_drag"],
+        wave_drag=bool(axes["wave_drag"][0]),  # one drag model per chunk (see _chunks)
         **fixed,
     )
     model = build_model(cond)
     backend = resolve_backend(plan.backend)
     wanted = spec.point_columns
     need = {pt for pt in schemas.POINT_OUTPUTS if any(c.startswith(pt + "_") for c in wanted)}
-    roots = _solve_mrc_lrc(model, backend, "lrc" in need)
+    ratios = [cost_ratio(model, ci, spec.cost_index_unit) for ci in spec.cost_index]
+    first_econ = None
+    if backend == "numba" and plan.has_econ:
+        # the fused kernel returns MRC, LRC and the first ECON in one pass
+        from mrc_core.kernel import solve_mrc_lrc_econ
+
+        roots = solve_mrc_lrc_econ(model.params, cond.wave, ratios[0])
+        first_econ = roots["econ"]
+    else:
+        roots = _solve_mrc_lrc(model, backend, "lrc" in need)
     fields = {}
     for pt in ("mrc", "lrc"):
         if pt in need:
@@ -233,8 +250,9 @@ def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pa.Table, pa.Table | None]:
     if plan.has_econ:
         cis = spec.cost_index
         per_ci = []
-        for ci in cis:
-            root = _solve_econ(model, backend, roots, cost_ratio(model, ci, spec.cost_index_unit))
+        for k, ratio in enumerate(ratios):
+            root = first_econ if k == 0 and first_econ is not None else None
+            root = root or _solve_econ(model, backend, roots, ratio)
             per_ci.append(evaluate_at_mach(model, root.mach, root))
         rows = n * len(cis)
         econ_columns = {

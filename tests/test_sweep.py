@@ -170,6 +170,9 @@ def test_summarize_best_designs(small_sweep, capsys):
     assert {(r["fuel_law"], r["best_by"]) for r in rows} == {
         (law, by) for law in ("c", "d") for by in ("range", "sar")
     }
+    overall = best_designs(out, by=[])
+    assert overall["best_by"].to_list() == ["range", "sar"]
+    assert overall["mrc_range_nm"][0] == points["mrc_range_nm"].max()
     assert pipeline_main(["summarize", str(out), "--by", "engin"]) == 2
     assert "did you mean 'engine'" in capsys.readouterr().err
     assert pipeline_main(["summarize", str(out), "--point", "lrc", "--feasible"]) == 0

@@ -13,7 +13,7 @@ from test_sweep_support import REPO, assert_same_dataset, part_files, write_spec
 
 from pipelines.sweep import run_sweep
 
-# 2 engines x 2 laws x 2 wave x 30 weights = 240 points; 4-point chunks -> 60 chunks
+# 2 engines x 2 laws x 2 wave x 30 weights = 240 points
 SPEC = """
 [axes]
 weight_lb = { start = 300000, stop = 445000, step = 5000 }
@@ -23,7 +23,7 @@ wave_drag = [true, false]
 cost_index = [0, 60]
 """
 CHUNK = 4
-N_CHUNKS = 60
+N_CHUNKS = 64  # per (engine, law, drag model): 30 points in chunks of 4 -> 8
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +36,7 @@ def reference(tmp_path_factory):
 
 
 def _committed(out) -> int:
-    return sum(1 for p in part_files(out) if p.startswith("points/"))
+    return sum(1 for p in part_files(out) if p.startswith("points/") and p.endswith(".parquet"))
 
 
 def test_sigkill_then_resume_gives_the_same_dataset(reference, tmp_path):
