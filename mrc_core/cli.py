@@ -53,6 +53,8 @@ def add_point_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--weight-lb", type=float, default=400000.0)
     parser.add_argument("--wing-area-ft2", type=float, default=None)
     parser.add_argument("--sweep-deg", type=float, default=None)
+    parser.add_argument("--korn-technology-factor", type=float, default=None, help="κ_A, eq 12")
+    parser.add_argument("--thickness-ratio", type=float, default=None, help="t/c, eq 12")
     parser.add_argument("--fuel-law", default="d", help="a, b, c or d (eq 25)")
     parser.add_argument("--no-wave-drag", action="store_true", help="drop Lock wave drag")
     parser.add_argument("--cost-index", type=float, default=None, help="Boeing CI, 0-999")
@@ -74,6 +76,8 @@ def point_inputs(args) -> dict:
         "weight_lb": args.weight_lb,
         "wing_area_ft2": args.wing_area_ft2,
         "sweep_deg": args.sweep_deg,
+        "korn_technology_factor": args.korn_technology_factor,
+        "thickness_ratio": args.thickness_ratio,
         "fuel_law": args.fuel_law,
         "wave_drag": not args.no_wave_drag,
         "cost_index": args.cost_index,

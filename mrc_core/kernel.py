@@ -174,14 +174,16 @@ def _params_at(f, law, i):
 
 
 @njit(error_model="numpy", nogil=True, cache=True)
-def _robust_point(fields, law, wave, ratio, i, what, mach, ok, iters):
-    """The robust scalar path (exactly `solver.py`) for point i, written to the outputs."""
+def _robust_point(fields, law, wave, ratio, i, what, mach, ok, iters, write_mrc):
+    """The robust scalar path (exactly `solver.py`) for point i, written to the outputs (the
+    MRC row only if `write_mrc`: else it keeps the fast path's verified MRC)."""
     p = _params_at(fields, law, i)
     w = _at(wave, i)
     m0, ok0, it0 = _mrc_point(p, w)
-    mach[0, i] = m0
-    ok[0, i] = ok0
-    iters[0, i] = it0
+    if write_mrc:
+        mach[0, i] = m0
+        ok[0, i] = ok0
+        iters[0, i] = it0
     if what >= 1:
         m1, ok1, it1 = _lrc_point(p, w, m0, ok0, it0)
         mach[1, i] = m1
@@ -199,14 +201,16 @@ def _robust_point(fields, law, wave, ratio, i, what, mach, ok, iters):
 def _kernel(fields, law, wave, ratio, size, what, mach, ok, iters):
     """Robust path for every point. what: 0 = MRC, 1 = + LRC, 2 = + ECON. Outputs (3, size)."""
     for i in prange(size):
-        _robust_point(fields, law, wave, ratio, i, what, mach, ok, iters)
+        _robust_point(fields, law, wave, ratio, i, what, mach, ok, iters, True)
 
 
 @njit(parallel=True, **_JIT)
-def _fallback_kernel(fields, law, wave, ratio, index, what, mach, ok, iters):
-    """Robust path for the points in `index` (those the fast path did not verify)."""
+def _fallback_kernel(fields, law, wave, ratio, index, stage, what, mach, ok, iters):
+    """Robust path for the points in `index` (those the fast path did not verify); where only
+    LRC or ECON failed (stage ≥ 3), the fast MRC stays, so MRC does not depend on `what`."""
     for t in prange(index.shape[0]):
-        _robust_point(fields, law, wave, ratio, index[t], what, mach, ok, iters)
+        i = index[t]
+        _robust_point(fields, law, wave, ratio, i, what, mach, ok, iters, stage[i] < 3)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -611,7 +615,7 @@ def _solve(params: Params, wave, cost_ratio, lrc, fast) -> dict[str, Root]:
         _fast_kernel(fields, law, wave, ratio, size, what, mach, ok, iters, fallback)
         index = np.flatnonzero(fallback)
         if index.size:
-            _fallback_kernel(fields, law, wave, ratio, index, what, mach, ok, iters)
+            _fallback_kernel(fields, law, wave, ratio, index, fallback, what, mach, ok, iters)
     else:
         _kernel(fields, law, wave, ratio, size, what, mach, ok, iters)
     names = ("mrc", "lrc", "econ")[:rows]

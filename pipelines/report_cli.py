@@ -20,10 +20,6 @@ def run_report(args) -> int:
             inputs["cost_index"] = [args.cost_index]
         else:
             inputs.pop("cost_index", None)
-        if args.korn_technology_factor is not None:
-            inputs["korn_technology_factor"] = args.korn_technology_factor
-        if args.thickness_ratio is not None:
-            inputs["thickness_ratio"] = args.thickness_ratio
         out = report.write_point_report(inputs, args.out)
     else:
         if not Path(args.dir).is_dir():
@@ -52,7 +48,4 @@ def register(subparsers) -> None:
     parser.add_argument(
         "--cost-indices", default=None, help="ECON cost indices, e.g. '0,50,100' (default)"
     )
-    for flag in ("--korn-technology-factor", "--thickness-ratio"):
-        if flag not in parser._option_string_actions:  # unless the shared options gain them
-            parser.add_argument(flag, type=float, default=None)
     parser.set_defaults(func=run_report)

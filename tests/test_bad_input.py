@@ -71,6 +71,11 @@ CLI_CASES = [
     (["--aircraft", "nope"], "aircraft = 'nope' is not a built-in aircraft"),
     (["--engine", "nope"], "engine = 'nope' is not one of this airplane's engines"),
     (["--weight-lb", "heavy"], "argument --weight-lb: invalid float value: 'heavy'"),
+    (
+        ["--korn-technology-factor", "1.2"],
+        "korn_technology_factor = 1.2 is outside the valid range [0.7, 1]",
+    ),
+    (["--thickness-ratio", "0"], "thickness_ratio = 0 is outside the valid range (0, 0.25]"),
     (["--rating", "max"], "rating = 'max' is not one of: toga, mct"),
     (["--engines-operating", "0"], "engines_operating = 0 is outside the valid range [1, 2]"),
 ]
