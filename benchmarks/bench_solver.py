@@ -7,11 +7,16 @@ law d, wave drag on, Boeing cost index 0–200), one vectorised call per engine:
   (the reference), (d) the first 2,000 points by scipy.optimize.minimize_scalar (bounded) on
   −SAR, then polished by brentq on dH/dM around scipy's optimum.
 
+`speedup` in the JSON line is kernel MRC points/s over per-point scipy points/s (the issue's
+"speedup ≥ 1,500× over per-point scipy"); the numpy-path rate is printed on its own line. The
+load average is printed too: the machine may be shared.
+
 Ends with one JSON line. Run `python benchmarks/bench_solver.py --points 100000` for a quick run.
 """
 
 import argparse
 import json
+import os
 import time
 import tracemalloc
 
@@ -20,7 +25,7 @@ import psutil
 from scipy.optimize import brentq, minimize_scalar
 
 from mrc_core.cruise import build_model, conditions, cost_ratio
-from mrc_core.kernel import solve_mrc_lrc_econ
+from mrc_core.kernel import fallback_mask, solve_mrc_lrc_econ
 from mrc_core.objective import Params, cost_jet, mrc_residual
 from mrc_core.solver import M_HI, solve_mrc
 
@@ -154,19 +159,26 @@ def main():
     d_polished = float(np.max(np.abs(kernel_mach[ok] - polished[ok]), initial=0.0))
 
     mrc_rate, triple_rate, ref_rate = n / t_mrc, n / t_triple, n / t_ref
+    scipy_rate = m_scipy / t_scipy
+    robust_share = np.mean(
+        np.concatenate([fallback_mask(m.params, m.cond.wave, r).ravel() > 0 for m, r in models])
+    )
     iterations = np.concatenate([t["mrc"].iterations for t in triple])
     converged = np.concatenate([t["mrc"].converged for t in triple])
     print(f"points: {n:,} ({len(models)} calls: {', '.join(ENGINES)}), threads: numba default")
     print(f"(a) kernel MRC alone      : {mrc_rate / 1e6:8.3f} M points/s ({t_mrc:.3f} s)")
     print(f"(b) kernel MRC+LRC+ECON   : {triple_rate / 1e6:8.3f} M points/s ({t_triple:.3f} s)")
     print(f"(c) numpy MRC (reference) : {ref_rate / 1e6:8.3f} M points/s ({t_ref:.3f} s)")
-    print(f"    speedup (a)/(c)       : {mrc_rate / ref_rate:8.1f}x")
+    print(f"    (a)/(c) kernel/numpy  : {mrc_rate / ref_rate:8.1f}x")
+    print(f"    (a)/(d) kernel/scipy  : {mrc_rate / scipy_rate:8.1f}x (the JSON speedup)")
+    print(f"    points left by the fast path to the robust path (triple): {robust_share:.3%}")
+    print(f"    load average (1, 5, 15 min): {os.getloadavg()}, CPUs: {os.cpu_count()}")
     print(f"    kernel vs numpy MRC   : max |dM| = {agree:.2e}, same converged flags: {same_flags}")
     print(
         f"    MRC converged {converged.mean():.4%}, iterations mean {iterations.mean():.2f}, "
         f"max {iterations.max()}"
     )
-    print(f"(d) scipy bounded on -SAR : {m_scipy / t_scipy:8.0f} points/s ({m_scipy} points)")
+    print(f"(d) scipy bounded on -SAR : {scipy_rate:8.0f} points/s ({m_scipy} points)")
     print(
         f"    max |dM| kernel-scipy : raw {d_raw:.2e}, polished (brentq on dH/dM) {d_polished:.2e}"
     )
@@ -180,7 +192,7 @@ def main():
                 "mrc_points_per_s": round(mrc_rate),
                 "triple_points_per_s": round(triple_rate),
                 "reference_points_per_s": round(ref_rate),
-                "speedup": round(mrc_rate / ref_rate, 2),
+                "speedup": round(mrc_rate / scipy_rate, 1),
                 "max_abs_dmach": d_polished,
                 "peak_mb": round(traced_peak / 2**20, 1),
             }

@@ -366,6 +366,20 @@ def solve_speeds(model: Model, cost_ratio_value=None, backend: str = "auto") -> 
     return roots
 
 
+def solve_envelope(model: Model, backend: str = "auto") -> dict[str, Root]:
+    """M_MD and the thrust-limited maximum level-flight Mach (MCT), on the chosen backend."""
+    wave, thrust_terms = model.cond.wave, thrust_coefficients(model)
+    if resolve_backend(backend) == "numba":
+        from .kernel import solve_min_drag_max_level
+
+        return solve_min_drag_max_level(model.params, wave, thrust_terms)
+    min_drag = solve_min_drag(model.params, wave)
+    return {
+        "md": min_drag,
+        "max_level": solve_max_level(model.params, wave, thrust_terms, min_drag),
+    }
+
+
 @dataclass(frozen=True)
 class CruiseResult:
     """Operating points → field → array. `columns()` flattens to `<point>_<field>`."""
@@ -429,11 +443,8 @@ def cruise_points(
     roots = solve_speeds(model, ratio, backend)
     result = {name: evaluate_at_mach(model, roots[name].mach, roots[name]) for name in roots}
     if "md" in points or "max_level" in points:
-        min_drag = solve_min_drag(model.params, cond.wave)
-        result["md"] = evaluate_at_mach(model, min_drag.mach, min_drag)
-        if "max_level" in points:
-            top = solve_max_level(model.params, cond.wave, thrust_coefficients(model), min_drag)
-            result["max_level"] = evaluate_at_mach(model, top.mach, top)
+        for name, root in solve_envelope(model, backend).items():
+            result[name] = evaluate_at_mach(model, root.mach, root)
     if at is not None:
         result["at_mach"] = evaluate_at_mach(model, at)
     order = [

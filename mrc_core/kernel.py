@@ -1,9 +1,24 @@
 """Fused numba kernel: MRC, LRC and ECON per point in one compiled, parallel pass (§3).
 
-This runs exactly the algorithm of `solver.py` (safeguarded Newton–Raphson with a bracket, the
-wave-free MRC root first, then onset cubic and the wave-drag root) one point at a time inside a
-`numba.prange` loop, calling the same `register_jitable` objectives of `objective.py`, so the
-two paths give the same roots, the same `converged` flags and the same iteration counts.
+Two paths, one answer:
+
+- The robust path runs exactly the algorithm of `solver.py` (safeguarded Newton–Raphson with a
+  bracket: the wave-free MRC root first, then onset cubic and the wave-drag root) one point at a
+  time in a `numba.prange` loop, calling the `register_jitable` objectives of `objective.py`:
+  same roots, same `converged` flags, same iteration counts (`solve_mrc_lrc_econ_robust`).
+- The fast path (`solve_mrc_lrc_econ`) works on chunks of `_CHUNK` points in lockstep: a fixed
+  number of unguarded Newton steps, every step one vectorisable loop over the chunk. MRC uses
+  g = H'/φ = ψ·s + s' (same root, φ > 0; ψ = φ'/φ), free of pow for an integer Lock exponent;
+  the wave-drag root starts from a polynomial model (g linear about the wave-free root plus the
+  wave term with x linear there), so five steps suffice instead of about ten. LRC and ECON use
+  φ(M)/φ(M_MRC) by a vectorisable series and start from quadratic/linear models about MRC.
+  Each point is then checked against what the robust path would do: last step ≤ TOLERANCE,
+  root inside the robust path's bracket (for the wave root: above the onset or lo, below the
+  wave-free root or M_HI), the bracket ends' residual signs clear of rounding, and no unusual
+  case (Prandtl–Glauert, non-integer m, free root beyond M_HI without wave drag, CI lost in
+  rounding, ...). Points that fail are re-solved by the robust path, so the flags are numpy's
+  and the Mach agrees to ~1e-15. Fast-path iteration counts are the steps it needed (the first
+  step ≤ TOLERANCE, per stage), usually fewer than numpy's.
 
 Importing this module raises ImportError when numba is missing (`cruise.resolve_backend`
 falls back to the numpy path then).
@@ -19,7 +34,9 @@ from .objective import (
     Params,
     cost_jet,
     econ_residual,
+    excess_thrust_residual,
     lrc_residual,
+    min_drag_residual,
     mrc_residual,
     onset_residual,
     wave_bracket,
@@ -78,6 +95,8 @@ _newton_mrc = _make_newton(mrc_residual)
 _newton_lrc = _make_newton(lrc_residual)
 _newton_econ = _make_newton(econ_residual)
 _newton_onset = _make_newton(onset_residual)
+_newton_min_drag = _make_newton(min_drag_residual)
+_newton_max_level = _make_newton(excess_thrust_residual)
 
 
 @njit(inline="always", error_model="numpy")
@@ -260,7 +279,16 @@ def _eval_g(sc, nb, row, wave_mode, law):
     """
     mach_row = sc[row]
     kk, cd0, ki, kc, c0, ee, fsk, zz, lm, nn, ww = (
-        sc[_K], sc[_CD0], sc[_KI], sc[_KC], sc[_C0], sc[_E], sc[_FSK], sc[_Z], sc[_LM], sc[_N],
+        sc[_K],
+        sc[_CD0],
+        sc[_KI],
+        sc[_KC],
+        sc[_C0],
+        sc[_E],
+        sc[_FSK],
+        sc[_Z],
+        sc[_LM],
+        sc[_N],
         sc[_W],
     )
     out_g, out_g1, out_s, out_s1 = sc[_G], sc[_G1], sc[_S], sc[_S1]
@@ -286,7 +314,11 @@ def _eval_g(sc, nb, row, wave_mode, law):
         xp = x if on else 0.0
         zw = zz[j] if on else 0.0
         xx = xp * xp
-        pm2 = 1.0 if m == 2.0 else (xp if m == 3.0 else (xx if m == 4.0 else xx * (xp if m == 5.0 else xx)))
+        pm2 = (
+            1.0
+            if m == 2.0
+            else (xp if m == 3.0 else (xx if m == 4.0 else xx * (xp if m == 5.0 else xx)))
+        )
         pm1 = pm2 * xp
         # wave share of s: z·x^m·M
         zm = zw * m
@@ -323,27 +355,37 @@ def _eval_rho(sc, nb, row, law):
             out[j] = 1.0
         return
     shift = 1.0 if law == 3 else 0.0
-    yy, y2, poly = sc[_U], sc[_BW], sc[_AL]
-    for j in range(nb):
+    for j in range(nb):  # one straight-line pass (no inner loops, so the j loop vectorises)
         r = (mach_row[j] + shift) / base[j]
         y = (r - 1.0) / (r + 1.0)
-        yy[j] = y
-        y2[j] = y * y
-        poly[j] = 1.0 / 25.0
-    for i in range(11, -1, -1):  # atanh series (loops over points innermost: they vectorise)
-        coef = 1.0 / (2.0 * i + 1.0)
-        for j in range(nb):
-            poly[j] = poly[j] * y2[j] + coef
-    for j in range(nb):
-        u = 0.125 * nn[j] * yy[j] * poly[j]
-        yy[j] = u
-        out[j] = 1.0 + u * 0.1
-    for i in range(9, 0, -1):  # exp(u) by Horner
-        coef = 1.0 / i
-        for j in range(nb):
-            out[j] = 1.0 + out[j] * yy[j] * coef
-    for j in range(nb):
-        ex = out[j] * out[j]
+        y2 = y * y
+        # atanh(y)/y = Σ y^(2i)/(2i+1), i < 13, by Horner
+        poly = 1.0 / 25.0
+        poly = poly * y2 + 1.0 / 23.0
+        poly = poly * y2 + 1.0 / 21.0
+        poly = poly * y2 + 1.0 / 19.0
+        poly = poly * y2 + 1.0 / 17.0
+        poly = poly * y2 + 1.0 / 15.0
+        poly = poly * y2 + 1.0 / 13.0
+        poly = poly * y2 + 1.0 / 11.0
+        poly = poly * y2 + 1.0 / 9.0
+        poly = poly * y2 + 1.0 / 7.0
+        poly = poly * y2 + 1.0 / 5.0
+        poly = poly * y2 + 1.0 / 3.0
+        poly = poly * y2 + 1.0
+        u = 0.125 * nn[j] * y * poly  # (n·log r)/16
+        # exp(u) = Σ u^i/i!, i ≤ 10, by Horner, then squared four times
+        ex = 1.0 + u * (1.0 / 10.0)
+        ex = 1.0 + ex * u * (1.0 / 9.0)
+        ex = 1.0 + ex * u * (1.0 / 8.0)
+        ex = 1.0 + ex * u * (1.0 / 7.0)
+        ex = 1.0 + ex * u * (1.0 / 6.0)
+        ex = 1.0 + ex * u * (1.0 / 5.0)
+        ex = 1.0 + ex * u * (1.0 / 4.0)
+        ex = 1.0 + ex * u * (1.0 / 3.0)
+        ex = 1.0 + ex * u * (1.0 / 2.0)
+        ex = 1.0 + ex * u
+        ex = ex * ex
         ex = ex * ex
         ex = ex * ex
         out[j] = ex * ex
@@ -378,7 +420,14 @@ def _fast_kernel(fields, law, wave, ratio, size, what, mach, ok, iters, fallback
         m_mrc, s_mrc, g1_mrc, scale_mrc = sc[_MMRC], sc[_SMRC], sc[_G1MRC], sc[_SCALE]
         base_mrc, target, itl, cc = sc[_BASE], sc[_TARGET], sc[_ITL], sc[_CC]
         gg, g1v, sv, s1v, psiv, xv, x1v, rho = (
-            sc[_G], sc[_G1], sc[_S], sc[_S1], sc[_PSI], sc[_X], sc[_X1], sc[_RHO]
+            sc[_G],
+            sc[_G1],
+            sc[_S],
+            sc[_S1],
+            sc[_PSI],
+            sc[_X],
+            sc[_X1],
+            sc[_RHO],
         )
         hi = sc[_HI]
 
@@ -457,7 +506,11 @@ def _fast_kernel(fields, law, wave, ratio, size, what, mach, ok, iters, fallback
                     u = u_row[j]
                     p = lm[j] - 1.0
                     uu = u * u
-                    up1 = 1.0 if p == 1.0 else (u if p == 2.0 else (uu if p == 3.0 else uu * (u if p == 4.0 else uu)))
+                    up1 = (
+                        1.0
+                        if p == 1.0
+                        else (u if p == 2.0 else (uu if p == 3.0 else uu * (u if p == 4.0 else uu)))
+                    )
                     bw = big_w[j]
                     al = al_row[j]
                     u_row[j] = u - (bw * up1 * u + al * u - (al - gf[j])) / (p * bw * up1 + al)
@@ -639,6 +692,43 @@ def solve_mrc_lrc_econ_robust(params: Params, wave, cost_ratio=None, *, lrc=True
     return _solve(params, wave, cost_ratio, lrc, False)
 
 
+@njit(parallel=True, **_JIT)
+def _md_max_level_kernel(fields, law, wave, t0, d1, d2, size, mach, ok, iters):
+    """`solver.solve_min_drag` and `solver.solve_max_level` per point. Outputs (2, size)."""
+    for i in prange(size):
+        p = _params_at(fields, law, i)
+        w = _at(wave, i)
+        mach_md = math.sqrt(p.k * math.sqrt(p.k_induced / p.cd0))
+        m0, ok0, it0 = _newton_min_drag(p, w, 0.0, 0.5 * mach_md, M_HI, mach_md, True)
+        start = m0 if ok0 else M_HI
+        thrust = (_at(t0, i), _at(d1, i), _at(d2, i))
+        m1, ok1, it1 = _newton_max_level(p, w, thrust, start, M_HI, M_HI, ok0)
+        mach[0, i], ok[0, i], iters[0, i] = m0, ok0, it0
+        mach[1, i], ok[1, i], iters[1, i] = m1, ok1, it0 + it1
+
+
+def solve_min_drag_max_level(params: Params, wave, thrust) -> dict[str, Root]:
+    """M_MD and the thrust-limited maximum level-flight Mach, as `solver.solve_min_drag` and
+    `solver.solve_max_level` give them; `thrust` = (t0, d1, d2) of `cruise.thrust_coefficients`."""
+    arrays = [np.asarray(getattr(params, name), dtype=np.float64) for name in _FLOAT_FIELDS]
+    wave = np.asarray(wave, dtype=np.float64)
+    thrust = [np.asarray(t, dtype=np.float64) for t in thrust]
+    shape = np.broadcast_shapes(*(a.shape for a in arrays), wave.shape, *(t.shape for t in thrust))
+    size = int(np.prod(shape))
+    fields = tuple(_flat(a, shape) for a in arrays)
+    mach = np.empty((2, size))
+    ok = np.empty((2, size), dtype=np.bool_)
+    iters = np.empty((2, size), dtype=np.int64)
+    t0, d1, d2 = (_flat(t, shape) for t in thrust)
+    _md_max_level_kernel(
+        fields, np.int64(params.law), _flat(wave, shape), t0, d1, d2, size, mach, ok, iters
+    )
+    return {
+        name: Root(mach[j].reshape(shape), ok[j].reshape(shape), iters[j].reshape(shape))
+        for j, name in enumerate(("md", "max_level"))
+    }
+
+
 def fallback_mask(params: Params, wave, cost_ratio=None, *, lrc=True) -> np.ndarray:
     """Where the fast path hands a point to the robust path (for tests and diagnostics): 0 where
     it does not, else the stage that failed its checks (1 free MRC, 2 wave MRC, 3 LRC, 4 ECON)."""
@@ -655,6 +745,15 @@ def fallback_mask(params: Params, wave, cost_ratio=None, *, lrc=True) -> np.ndar
     iters = np.empty((what + 1, size), dtype=np.int64)
     fallback = np.empty(size, dtype=np.int8)
     _fast_kernel(
-        fields, np.int64(params.law), _flat(wave, shape), ratio, size, what, out, ok, iters, fallback
+        fields,
+        np.int64(params.law),
+        _flat(wave, shape),
+        ratio,
+        size,
+        what,
+        out,
+        ok,
+        iters,
+        fallback,
     )
     return fallback.reshape(shape)

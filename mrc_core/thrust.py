@@ -28,4 +28,3 @@ def thrust_available_n(
     v = np.asarray(tas_m_s, dtype=float) / SPEED_UNITS_M_S[speed_unit]
     lapse = 1.0 + d1 * v + d2 * v**2
     return engines_operating * static_thrust_n * np.asarray(sigma) ** sigma_exponent * lapse
-

@@ -37,9 +37,9 @@ from mrc_core.cruise import (
     cost_ratio,
     evaluate_at_mach,
     resolve_backend,
-    thrust_coefficients,
+    solve_envelope,
 )
-from mrc_core.solver import solve_econ, solve_lrc, solve_max_level, solve_min_drag, solve_mrc
+from mrc_core.solver import solve_econ, solve_lrc, solve_mrc
 
 from . import schemas
 from .schemas import AXIS_ORDER, FIXED_COLUMNS, INPUT_COLUMNS, PARTITION_KEYS
@@ -223,8 +223,7 @@ def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pa.Table, pa.Table | None]:
         if pt in need:
             fields[pt] = evaluate_at_mach(model, roots[pt].mach, roots[pt])
     if "max_level" in need:
-        min_drag = solve_min_drag(model.params, cond.wave)
-        top = solve_max_level(model.params, cond.wave, thrust_coefficients(model), min_drag)
+        top = solve_envelope(model, backend)["max_level"]
         fields["max_level"] = evaluate_at_mach(model, top.mach, top)
 
     columns = {

@@ -18,3 +18,12 @@ def run_mrc():
         )
 
     return run
+
+
+@pytest.fixture(scope="session", autouse=True)
+def compiled_kernel():
+    """Compile (or load from numba's cache) the fused kernel once, before any test or
+    subprocess needs it, so no subprocess pays the first compile inside its timeout."""
+    from mrc_core import cruise_points
+
+    cruise_points(cost_index=50.0, backend="auto")
