@@ -51,7 +51,7 @@ _FLOAT_FIELDS = tuple(name for name in Params._fields if name != "law")
 def _make_newton(residual):
     """Scalar `solver.newton_bracketed` specialised to one residual: (mach, converged, iters)."""
 
-    @njit(inline="always", error_model="numpy")
+    @njit(error_model="numpy")
     def newton(p, wave, aux, lo, hi, x0, active):
         if not active:
             return math.nan, False, 0
@@ -99,7 +99,7 @@ _newton_min_drag = _make_newton(min_drag_residual)
 _newton_max_level = _make_newton(excess_thrust_residual)
 
 
-@njit(inline="always", error_model="numpy")
+@njit(error_model="numpy")
 def _free_mrc_guess(p, mach_md):
     """`solver.free_mrc_guess` for one point."""
     if p.law == 0 or p.law == 1:
@@ -113,7 +113,7 @@ def _free_mrc_guess(p, mach_md):
     return mach
 
 
-@njit(inline="always", error_model="numpy")
+@njit(error_model="numpy")
 def _mrc_point(p, wave):
     """`solver.solve_mrc` for one point."""
     mach_md = math.sqrt(p.k * math.sqrt(p.k_induced / p.cd0))
@@ -142,7 +142,7 @@ def _mrc_point(p, wave):
     return mach, ok, free_it + onset_it + wave_it
 
 
-@njit(inline="always", error_model="numpy")
+@njit(error_model="numpy")
 def _lrc_point(p, wave, mrc, mrc_ok, mrc_it):
     """`solver.solve_lrc` for one point."""
     start = mrc if mrc_ok else M_HI
@@ -153,7 +153,7 @@ def _lrc_point(p, wave, mrc, mrc_ok, mrc_it):
     return mach, ok, mrc_it + it
 
 
-@njit(inline="always", error_model="numpy")
+@njit(error_model="numpy")
 def _econ_point(p, wave, ratio, mrc, mrc_ok, mrc_it):
     """`solver.solve_econ` for one point."""
     start = mrc if mrc_ok else M_HI
@@ -757,3 +757,22 @@ def fallback_mask(params: Params, wave, cost_ratio=None, *, lrc=True) -> np.ndar
         fallback,
     )
     return fallback.reshape(shape)
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's on-disk cache) every kernel of this module, including the
+    robust fallback that only points failing the fast path's checks reach, so that no later
+    call pays a compile. The first run on a machine takes a minute or two; later ones < 1 s."""
+    from .cruise import build_model, conditions, cost_ratio, thrust_coefficients
+
+    # the Prandtl–Glauert polar always takes the robust fallback, so it compiles that path too
+    for prandtl_glauert in (False, True):
+        model = build_model(
+            conditions(weight_lb=[350000.0, 400000.0], prandtl_glauert=prandtl_glauert)
+        )
+        params, wave = model.params, model.cond.wave
+        ratio = cost_ratio(model, np.array([0.0, 50.0]), "boeing")
+        solve_mrc_lrc_econ(params, wave, ratio)
+        solve_mrc_lrc_econ(params, wave, None, lrc=False)
+    solve_mrc_lrc_econ_robust(params, wave, ratio)
+    solve_min_drag_max_level(params, wave, thrust_coefficients(model))

@@ -26,6 +26,7 @@ import numpy as np
 import polars as pl
 
 from mrc_core import cruise_points, load_aircraft, mach_curve
+from mrc_core.cruise import resolve_backend
 
 DEFAULT_INPUTS = {
     "aircraft": "reference",
@@ -285,6 +286,10 @@ def compute_view(inputs: dict, mach_grid=MACH_GRID) -> CruiseView:
 def warm_up() -> float:
     """Compile/load the solver kernel and build the chart templates once (seconds)."""
     start = time.perf_counter()
+    if resolve_backend("auto") == "numba":
+        from mrc_core.kernel import warm_up as compile_kernels
+
+        compile_kernels()
     view = compute_view({})
     cruise_specs(view)
     html_table(view.table, POINT_COLUMNS, "warm-up")

@@ -24,6 +24,9 @@ def run_mrc():
 def compiled_kernel():
     """Compile (or load from numba's cache) the fused kernel once, before any test or
     subprocess needs it, so no subprocess pays the first compile inside its timeout."""
-    from mrc_core import cruise_points
+    from mrc_core.cruise import resolve_backend
 
-    cruise_points(cost_index=50.0, backend="auto")
+    if resolve_backend("auto") == "numba":
+        from mrc_core.kernel import warm_up
+
+        warm_up()
