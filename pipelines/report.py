@@ -437,9 +437,10 @@ SELECTION = "pick"  # click an operating point (MRC, LRC, ECON…) to highlight 
 
 
 def _records(df: pl.DataFrame) -> list[dict]:
-    """JSON-safe rows (NaN → null, so the browser's JSON parser accepts them)."""
+    """JSON-safe chart rows (NaN → null, so the browser's JSON parser accepts them), floats to
+    7 significant digits: far beyond what a chart or tooltip shows, and half the bytes to send."""
     floats = [c for c, t in df.schema.items() if t.is_float()]
-    return df.with_columns(pl.col(floats).fill_nan(None)).to_dicts()
+    return df.with_columns(pl.col(floats).fill_nan(None).round_sig_figs(7)).to_dicts()
 
 
 def _named(name: str):
