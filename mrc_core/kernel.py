@@ -648,21 +648,30 @@ def _flat(value, shape):
     return np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(-1)
 
 
-def _solve(params: Params, wave, cost_ratio, lrc, fast) -> dict[str, Root]:
+def _pack(params: Params, wave, extras=(), rows=1):
+    """Broadcast shape, flat fields, flat wave and extras, and empty (rows, size) outputs."""
     arrays = [np.asarray(getattr(params, name), dtype=np.float64) for name in _FLOAT_FIELDS]
     wave = np.asarray(wave, dtype=np.float64)
-    extra = [] if cost_ratio is None else [np.asarray(cost_ratio, dtype=np.float64)]
-    shape = np.broadcast_shapes(*(a.shape for a in arrays), wave.shape, *(a.shape for a in extra))
+    extras = [np.asarray(e, dtype=np.float64) for e in extras]
+    shape = np.broadcast_shapes(*(a.shape for a in arrays), wave.shape, *(e.shape for e in extras))
     size = int(np.prod(shape))
     fields = tuple(_flat(a, shape) for a in arrays)
-    ratio = _flat(extra[0], shape) if extra else np.zeros(1)
-    what = 2 if extra else (1 if lrc else 0)
+    outputs = (
+        np.empty((rows, size)),
+        np.empty((rows, size), dtype=np.bool_),
+        np.empty((rows, size), dtype=np.int64),
+    )
+    flat_extras = [_flat(e, shape) for e in extras]
+    return shape, size, fields, _flat(wave, shape), flat_extras, outputs
+
+
+def _solve(params: Params, wave, cost_ratio, lrc, fast) -> dict[str, Root]:
+    extras = () if cost_ratio is None else (cost_ratio,)
+    what = 2 if extras else (1 if lrc else 0)
     rows = what + 1
-    mach = np.empty((rows, size))
-    ok = np.empty((rows, size), dtype=np.bool_)
-    iters = np.empty((rows, size), dtype=np.int64)
+    shape, size, fields, wave, flat, (mach, ok, iters) = _pack(params, wave, extras, rows)
+    ratio = flat[0] if flat else np.zeros(1)
     law = np.int64(params.law)
-    wave = _flat(wave, shape)
     if fast:
         fallback = np.empty(size, dtype=np.int8)
         _fast_kernel(fields, law, wave, ratio, size, what, mach, ok, iters, fallback)
@@ -710,19 +719,8 @@ def _md_max_level_kernel(fields, law, wave, t0, d1, d2, size, mach, ok, iters):
 def solve_min_drag_max_level(params: Params, wave, thrust) -> dict[str, Root]:
     """M_MD and the thrust-limited maximum level-flight Mach, as `solver.solve_min_drag` and
     `solver.solve_max_level` give them; `thrust` = (t0, d1, d2) of `cruise.thrust_coefficients`."""
-    arrays = [np.asarray(getattr(params, name), dtype=np.float64) for name in _FLOAT_FIELDS]
-    wave = np.asarray(wave, dtype=np.float64)
-    thrust = [np.asarray(t, dtype=np.float64) for t in thrust]
-    shape = np.broadcast_shapes(*(a.shape for a in arrays), wave.shape, *(t.shape for t in thrust))
-    size = int(np.prod(shape))
-    fields = tuple(_flat(a, shape) for a in arrays)
-    mach = np.empty((2, size))
-    ok = np.empty((2, size), dtype=np.bool_)
-    iters = np.empty((2, size), dtype=np.int64)
-    t0, d1, d2 = (_flat(t, shape) for t in thrust)
-    _md_max_level_kernel(
-        fields, np.int64(params.law), _flat(wave, shape), t0, d1, d2, size, mach, ok, iters
-    )
+    shape, size, fields, wave, thrust, (mach, ok, iters) = _pack(params, wave, thrust, 2)
+    _md_max_level_kernel(fields, np.int64(params.law), wave, *thrust, size, mach, ok, iters)
     return {
         name: Root(mach[j].reshape(shape), ok[j].reshape(shape), iters[j].reshape(shape))
         for j, name in enumerate(("md", "max_level"))
@@ -732,30 +730,12 @@ def solve_min_drag_max_level(params: Params, wave, thrust) -> dict[str, Root]:
 def fallback_mask(params: Params, wave, cost_ratio=None, *, lrc=True) -> np.ndarray:
     """Where the fast path hands a point to the robust path (for tests and diagnostics): 0 where
     it does not, else the stage that failed its checks (1 free MRC, 2 wave MRC, 3 LRC, 4 ECON)."""
-    arrays = [np.asarray(getattr(params, name), dtype=np.float64) for name in _FLOAT_FIELDS]
-    wave = np.asarray(wave, dtype=np.float64)
-    extra = [] if cost_ratio is None else [np.asarray(cost_ratio, dtype=np.float64)]
-    shape = np.broadcast_shapes(*(a.shape for a in arrays), wave.shape, *(a.shape for a in extra))
-    size = int(np.prod(shape))
-    fields = tuple(_flat(a, shape) for a in arrays)
-    ratio = _flat(extra[0], shape) if extra else np.zeros(1)
-    what = 2 if extra else (1 if lrc else 0)
-    out = np.empty((what + 1, size))
-    ok = np.empty((what + 1, size), dtype=np.bool_)
-    iters = np.empty((what + 1, size), dtype=np.int64)
+    extras = () if cost_ratio is None else (cost_ratio,)
+    what = 2 if extras else (1 if lrc else 0)
+    shape, size, fields, wave, flat, (out, ok, iters) = _pack(params, wave, extras, what + 1)
+    ratio = flat[0] if flat else np.zeros(1)
     fallback = np.empty(size, dtype=np.int8)
-    _fast_kernel(
-        fields,
-        np.int64(params.law),
-        _flat(wave, shape),
-        ratio,
-        size,
-        what,
-        out,
-        ok,
-        iters,
-        fallback,
-    )
+    _fast_kernel(fields, np.int64(params.law), wave, ratio, size, what, out, ok, iters, fallback)
     return fallback.reshape(shape)
 
 
