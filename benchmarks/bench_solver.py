@@ -7,8 +7,9 @@ law d, wave drag on, Boeing cost index 0–200), one vectorised call per engine:
   (the reference), (d) the first 2,000 points by scipy.optimize.minimize_scalar (bounded) on
   −SAR, then polished by brentq on dH/dM around scipy's optimum.
 
-`speedup` in the JSON line is kernel MRC points/s over per-point scipy points/s (the issue's
-"speedup ≥ 1,500× over per-point scipy"); the numpy-path rate is printed on its own line. The
+`reference_points_per_s` in the JSON line is per-point scipy and `speedup` is kernel MRC
+points/s over it (the issue's "speedup ≥ 1,500× over per-point scipy"); the numpy-path rate is
+printed on its own line. The
 load average is printed too: the machine may be shared.
 
 Ends with one JSON line. Run `python benchmarks/bench_solver.py --points 100000` for a quick run.
@@ -191,7 +192,7 @@ def main():
             {
                 "mrc_points_per_s": round(mrc_rate),
                 "triple_points_per_s": round(triple_rate),
-                "reference_points_per_s": round(ref_rate),
+                "reference_points_per_s": round(scipy_rate),
                 "speedup": round(mrc_rate / scipy_rate, 1),
                 "max_abs_dmach": d_polished,
                 "peak_mb": round(traced_peak / 2**20, 1),
