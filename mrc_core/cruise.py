@@ -352,15 +352,20 @@ def resolve_backend(backend: str) -> str:
     return "numba"
 
 
-def solve_speeds(model: Model, cost_ratio_value=None, backend: str = "auto") -> dict[str, Root]:
-    """MRC, LRC and (with a cost ratio) ECON roots, by the numba kernel or the numpy solver."""
+def solve_speeds(
+    model: Model, cost_ratio_value=None, backend: str = "auto", lrc: bool = True
+) -> dict[str, Root]:
+    """MRC, LRC (unless `lrc=False`; the kernel always solves it with ECON) and, with a cost
+    ratio, ECON roots, by the numba kernel or the numpy solver."""
     wave = model.cond.wave
     if resolve_backend(backend) == "numba":
         from .kernel import solve_mrc_lrc_econ
 
-        return solve_mrc_lrc_econ(model.params, wave, cost_ratio_value)
+        return solve_mrc_lrc_econ(model.params, wave, cost_ratio_value, lrc=lrc)
     mrc = solve_mrc(model.params, wave)
-    roots = {"mrc": mrc, "lrc": solve_lrc(model.params, wave, mrc)}
+    roots = {"mrc": mrc}
+    if lrc:
+        roots["lrc"] = solve_lrc(model.params, wave, mrc)
     if cost_ratio_value is not None:
         roots["econ"] = solve_econ(model.params, wave, mrc, cost_ratio_value)
     return roots

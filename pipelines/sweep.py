@@ -38,8 +38,9 @@ from mrc_core.cruise import (
     evaluate_at_mach,
     resolve_backend,
     solve_envelope,
+    solve_speeds,
 )
-from mrc_core.solver import solve_econ, solve_lrc, solve_mrc
+from mrc_core.solver import solve_econ
 
 from . import schemas
 from .schemas import AXIS_ORDER, FIXED_COLUMNS, INPUT_COLUMNS, PARTITION_KEYS
@@ -148,24 +149,11 @@ def _chunks(engines, laws, n_wave, group_size, chunk_size) -> list[Chunk]:
 # computing one chunk
 
 
-def _solve_mrc_lrc(model, backend: str, need_lrc: bool):
-    wave = model.cond.wave
-    if backend == "numba":
-        from mrc_core.kernel import solve_mrc_lrc_econ
-
-        return solve_mrc_lrc_econ(model.params, wave, None, lrc=need_lrc)
-    roots = {"mrc": solve_mrc(model.params, wave)}
-    if need_lrc:
-        roots["lrc"] = solve_lrc(model.params, wave, roots["mrc"])
-    return roots
-
-
 def _solve_econ(model, backend: str, roots, ratio):
-    """ECON root as `cruise_points(cost_index=...)` solves it on the same backend."""
+    """ECON root as `cruise_points(cost_index=...)` solves it on the same backend (the numpy
+    path starts from the chunk's MRC root instead of solving it again)."""
     if backend == "numba":
-        from mrc_core.kernel import solve_mrc_lrc_econ
-
-        return solve_mrc_lrc_econ(model.params, model.cond.wave, ratio)["econ"]
+        return solve_speeds(model, ratio, backend, lrc=False)["econ"]
     return solve_econ(model.params, model.cond.wave, roots["mrc"], ratio)
 
 
@@ -209,15 +197,8 @@ def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pa.Table, pa.Table | None]:
     wanted = spec.point_columns
     need = {pt for pt in schemas.POINT_OUTPUTS if any(c.startswith(pt + "_") for c in wanted)}
     ratios = [cost_ratio(model, ci, spec.cost_index_unit) for ci in spec.cost_index]
-    first_econ = None
-    if backend == "numba" and plan.has_econ:
-        # the fused kernel returns MRC, LRC and the first ECON in one pass
-        from mrc_core.kernel import solve_mrc_lrc_econ
-
-        roots = solve_mrc_lrc_econ(model.params, cond.wave, ratios[0])
-        first_econ = roots["econ"]
-    else:
-        roots = _solve_mrc_lrc(model, backend, "lrc" in need)
+    # MRC, LRC and the first cost index's ECON in one pass
+    roots = solve_speeds(model, ratios[0] if plan.has_econ else None, backend, "lrc" in need)
     fields = {}
     for pt in ("mrc", "lrc"):
         if pt in need:
@@ -250,8 +231,7 @@ def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pa.Table, pa.Table | None]:
         cis = spec.cost_index
         per_ci = []
         for k, ratio in enumerate(ratios):
-            root = first_econ if k == 0 and first_econ is not None else None
-            root = root or _solve_econ(model, backend, roots, ratio)
+            root = roots["econ"] if k == 0 else _solve_econ(model, backend, roots, ratio)
             per_ci.append(evaluate_at_mach(model, root.mach, root))
         rows = n * len(cis)
         econ_columns = {
