@@ -15,6 +15,7 @@ Choices where the paper is silent (stated here and in the README):
 """
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -268,76 +269,134 @@ def cost_ratio(model: Model, cost_index, unit: str):
     return rate * model.params.k / (model.tsfc_scale_per_s * model.cond.weight_n)
 
 
-def evaluate_at_mach(model: Model, mach, root: Root | None = None) -> dict[str, np.ndarray]:
-    """All point fields at the given Mach (eq 9–10, 12, 21, 24–27); NaN where Mach is NaN."""
-    cond, atm, ac, eng = model.cond, model.atmosphere, model.cond.aircraft, model.cond.engine
-    mach = np.asarray(mach, dtype=float)
-    p = atm.pressure_pa
-    cl = drag.lift_coefficient(cond.weight_n, p, mach, cond.area_m2)
-    parts = drag.drag_breakdown(
-        mach,
-        cl,
-        cd0=ac.cd0,
-        k_induced=ac.k_induced,
-        k_camber=ac.k_camber,
-        sweep_rad=cond.sweep_rad,
-        technology_factor=cond.technology_factor,
-        thickness_ratio=cond.thickness_ratio,
-        korn_slope=ac.korn_slope,
-        lock_m=ac.lock_exponent_m,
-        lock_z=ac.lock_factor_z,
-        lift_factor_f=ac.lift_factor_f,
-        drag_rise_slope=ac.drag_rise_slope,
-        wave_drag=cond.wave > 0.0,
-        prandtl_glauert=cond.prandtl_glauert,
-    )
-    cd = parts.cd
-    drag_n = 0.5 * GAMMA * p * mach**2 * cond.area_m2 * cd
-    tas = mach * atm.speed_of_sound_m_s
-    tsfc_per_s = model.tsfc_scale_per_s * fuel.speed_factor(cond.fuel_law, mach, model.params.n)
-    thrust_n = thrust.thrust_available_n(
-        atm.sigma,
-        tas,
-        static_thrust_n=cond.rating_thrust_lb * LB_TO_N,
-        d1=eng.thrust_d1,
-        d2=eng.thrust_d2,
-        engines_operating=cond.engines_operating,
-        sigma_exponent=eng.thrust_sigma_exponent,
-        speed_unit=eng.thrust_speed_unit,
-    )
-    margin_lb = (thrust_n - drag_n) / LB_TO_N
-    range_m = breguet_range_m(tas, tsfc_per_s, cl / cd, cond.weight_n, cond.final_weight_n)
-    sar = specific_air_range_m_per_n(tas, tsfc_per_s, drag_n)
-    if root is None:
-        converged = np.isfinite(mach)
-        iterations = np.zeros(mach.shape, dtype=np.int64)
-    else:
-        converged, iterations = root.converged, root.iterations
-    shape = np.broadcast_shapes(mach.shape, cond.shape)
-    fields = {
-        "mach": mach,
-        "tas_kt": tas / KT_TO_M_S,
-        "sar_nm_per_1000lb": sar_si_to_nm_per_1000lb(sar),
-        "range_nm": range_m / NM_TO_M,
-        "fuel_flow_lb_per_h": tsfc_per_s * drag_n / LB_TO_N * 3600.0,
-        "cl": cl,
-        "cd": cd,
-        "cd_parasitic": parts.cd_parasitic,
-        "cd_induced": parts.cd_induced,
-        "cd_wave": parts.cd_wave,
-        "wave_drag_fraction": parts.wave_drag_fraction,
-        "mach_cr": parts.mach_cr,
-        "mach_dd": parts.mach_dd,
-        "drag_lb": drag_n / LB_TO_N,
-        "thrust_available_lb": thrust_n / LB_TO_N,
-        "thrust_margin_lb": margin_lb,
-        # the max-level point sits on T = D: allow for rounding there
-        "thrust_feasible": margin_lb >= -FEASIBILITY_RTOL * np.abs(thrust_n / LB_TO_N),
-        "above_mmo": mach > ac.mmo,
-        "converged": converged,
-        "iterations": iterations,
-    }
-    return {name: np.broadcast_to(value, shape) for name, value in fields.items()}
+class _FieldsAtMach:
+    """The point fields at given Mach numbers, each computed on first use (eq 9–10, 12, 21,
+    24–27), so that a caller asking for a few fields pays only for those and what they need."""
+
+    def __init__(self, model: Model, mach, root: Root | None):
+        self.model, self.root = model, root
+        self.mach = np.asarray(mach, dtype=float)
+
+    @cached_property
+    def cl(self):
+        cond = self.model.cond
+        return drag.lift_coefficient(
+            cond.weight_n, self.model.atmosphere.pressure_pa, self.mach, cond.area_m2
+        )
+
+    @cached_property
+    def parts(self) -> drag.DragBreakdown:
+        cond, ac = self.model.cond, self.model.cond.aircraft
+        return drag.drag_breakdown(
+            self.mach,
+            self.cl,
+            cd0=ac.cd0,
+            k_induced=ac.k_induced,
+            k_camber=ac.k_camber,
+            sweep_rad=cond.sweep_rad,
+            technology_factor=cond.technology_factor,
+            thickness_ratio=cond.thickness_ratio,
+            korn_slope=ac.korn_slope,
+            lock_m=ac.lock_exponent_m,
+            lock_z=ac.lock_factor_z,
+            lift_factor_f=ac.lift_factor_f,
+            drag_rise_slope=ac.drag_rise_slope,
+            wave_drag=cond.wave > 0.0,
+            prandtl_glauert=cond.prandtl_glauert,
+        )
+
+    @cached_property
+    def cd(self):
+        return self.parts.cd
+
+    @cached_property
+    def drag_n(self):
+        cond = self.model.cond
+        return (
+            0.5 * GAMMA * self.model.atmosphere.pressure_pa * self.mach**2 * cond.area_m2 * self.cd
+        )
+
+    @cached_property
+    def tas_m_s(self):
+        return self.mach * self.model.atmosphere.speed_of_sound_m_s
+
+    @cached_property
+    def tsfc_per_s(self):
+        model = self.model
+        return model.tsfc_scale_per_s * fuel.speed_factor(
+            model.cond.fuel_law, self.mach, model.params.n
+        )
+
+    @cached_property
+    def thrust_n(self):
+        cond, eng = self.model.cond, self.model.cond.engine
+        return thrust.thrust_available_n(
+            self.model.atmosphere.sigma,
+            self.tas_m_s,
+            static_thrust_n=cond.rating_thrust_lb * LB_TO_N,
+            d1=eng.thrust_d1,
+            d2=eng.thrust_d2,
+            engines_operating=cond.engines_operating,
+            sigma_exponent=eng.thrust_sigma_exponent,
+            speed_unit=eng.thrust_speed_unit,
+        )
+
+    @cached_property
+    def thrust_margin_lb(self):
+        return (self.thrust_n - self.drag_n) / LB_TO_N
+
+    def field(self, name: str):
+        """One of POINT_FIELDS."""
+        if name in _DIRECT_FIELDS:
+            return getattr(self, _DIRECT_FIELDS[name])
+        cond = self.model.cond
+        if name == "tas_kt":
+            return self.tas_m_s / KT_TO_M_S
+        if name == "sar_nm_per_1000lb":
+            sar = specific_air_range_m_per_n(self.tas_m_s, self.tsfc_per_s, self.drag_n)
+            return sar_si_to_nm_per_1000lb(sar)
+        if name == "range_nm":
+            range_m = breguet_range_m(
+                self.tas_m_s, self.tsfc_per_s, self.cl / self.cd, cond.weight_n, cond.final_weight_n
+            )
+            return range_m / NM_TO_M
+        if name == "fuel_flow_lb_per_h":
+            return self.tsfc_per_s * self.drag_n / LB_TO_N * 3600.0
+        if name == "drag_lb":
+            return self.drag_n / LB_TO_N
+        if name == "thrust_available_lb":
+            return self.thrust_n / LB_TO_N
+        if name == "thrust_feasible":  # the max-level point sits on T = D: allow for rounding
+            tolerance = FEASIBILITY_RTOL * np.abs(self.thrust_n / LB_TO_N)
+            return self.thrust_margin_lb >= -tolerance
+        if name == "above_mmo":
+            return self.mach > cond.aircraft.mmo
+        if name == "converged":
+            return np.isfinite(self.mach) if self.root is None else self.root.converged
+        if name == "iterations":
+            if self.root is None:
+                return np.zeros(self.mach.shape, dtype=np.int64)
+            return self.root.iterations
+        return getattr(self.parts, name)  # the drag breakdown: cd_*, mach_cr, mach_dd, ...
+
+
+_DIRECT_FIELDS = {"mach": "mach", "cl": "cl", "cd": "cd", "thrust_margin_lb": "thrust_margin_lb"}
+
+
+def evaluate_at_mach(
+    model: Model, mach, root: Root | None = None, fields=POINT_FIELDS
+) -> dict[str, np.ndarray]:
+    """The point fields (default: all of POINT_FIELDS) at the given Mach; NaN where Mach is NaN.
+
+    Only the requested `fields` and what they depend on are computed. `root` supplies
+    `converged` and `iterations` (without it: converged where Mach is finite, 0 iterations).
+    """
+    unknown = [name for name in fields if name not in POINT_FIELDS]
+    if unknown:
+        raise ValueError(f"fields: unknown point field(s) {unknown}; valid: {list(POINT_FIELDS)}")
+    at = _FieldsAtMach(model, mach, root)
+    shape = np.broadcast_shapes(at.mach.shape, model.cond.shape)
+    return {name: np.broadcast_to(at.field(name), shape) for name in fields}
 
 
 def resolve_backend(backend: str) -> str:

@@ -28,7 +28,6 @@ from pathlib import Path
 
 import numpy as np
 import polars as pl
-import pyarrow as pa
 import pyarrow.parquet as pq
 
 from mrc_core.cruise import (
@@ -157,22 +156,40 @@ def _solve_econ(model, backend: str, roots, ratio):
     return solve_econ(model.params, model.cond.wave, roots["mrc"], ratio)
 
 
-def _arrow(values: np.ndarray) -> pa.Array:
-    values = np.ascontiguousarray(values)
-    if values.dtype.kind == "f":
-        mask = np.isnan(values)
-        return pa.array(values, mask=mask if mask.any() else None)
-    return pa.array(values)
+def _float_series(name: str, values) -> pl.Series:
+    """A float64 column, null where the solver gave NaN (a point that did not converge)."""
+    return pl.Series(name, np.ascontiguousarray(values, dtype=np.float64), nan_to_null=True)
 
 
-def _string_column(value: str, n: int) -> pa.Array:
-    return pa.DictionaryArray.from_arrays(
-        pa.array(np.zeros(n, dtype=np.int32)), pa.array([value], pa.string())
-    ).cast(pa.string())
+def _output_series(column: str, values) -> pl.Series:
+    if schemas.output_dtype(column) is pl.Float64:
+        return _float_series(column, values)
+    return pl.Series(column, np.ascontiguousarray(values))
 
 
-def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pa.Table, pa.Table | None]:
-    """The points table (and the econ table) of one chunk, as pyarrow tables."""
+def _constant(name: str, value, n: int, dtype) -> pl.Series:
+    return pl.repeat(value, n, dtype=dtype, eager=True).alias(name)
+
+
+def _input_frame(plan: Plan, chunk: Chunk, ids, axes, fixed) -> list[pl.Series]:
+    n = chunk.rows
+    series = [pl.Series("point_id", ids)]
+    series += [pl.Series(name, axes[name].astype(np.float64)) for name in schemas.NUMERIC_AXES]
+    series += [
+        _constant("engine", chunk.engine, n, pl.String),
+        _constant("bpr", float(plan.spec.bpr(chunk.engine)), n, pl.Float64),
+        _constant("fuel_law", chunk.fuel_law, n, pl.String),
+        pl.Series("wave_drag", axes["wave_drag"]),
+    ]
+    for name in FIXED_COLUMNS:
+        dtype = pl.Int64 if name == "engines_operating" else pl.Float64
+        series.append(_constant(name, fixed[name], n, dtype))
+    return series
+
+
+def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pl.DataFrame, pl.DataFrame | None]:
+    """The points table (and the econ table) of one chunk. Only the output columns the spec
+    keeps are evaluated."""
     spec = plan.spec
     n = chunk.rows
     ids = np.arange(chunk.start, chunk.stop, dtype=np.int64)
@@ -194,57 +211,42 @@ def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pa.Table, pa.Table | None]:
     )
     model = build_model(cond)
     backend = resolve_backend(plan.backend)
-    wanted = spec.point_columns
-    need = {pt for pt in schemas.POINT_OUTPUTS if any(c.startswith(pt + "_") for c in wanted)}
+    wanted = {pt: [] for pt in schemas.POINT_OUTPUTS}
+    for column in spec.point_columns:
+        pt = "max_level" if column.startswith("max_level_") else column.split("_", 1)[0]
+        wanted[pt].append(column)
     ratios = [cost_ratio(model, ci, spec.cost_index_unit) for ci in spec.cost_index]
     # MRC, LRC and the first cost index's ECON in one pass
-    roots = solve_speeds(model, ratios[0] if plan.has_econ else None, backend, "lrc" in need)
-    fields = {}
-    for pt in ("mrc", "lrc"):
-        if pt in need:
-            fields[pt] = evaluate_at_mach(model, roots[pt].mach, roots[pt])
-    if "max_level" in need:
-        top = solve_envelope(model, backend)["max_level"]
-        fields["max_level"] = evaluate_at_mach(model, top.mach, top)
-
-    columns = {
-        "point_id": pa.array(ids),
-        "altitude_ft": pa.array(axes["altitude_ft"].astype(np.float64)),
-        "weight_lb": pa.array(axes["weight_lb"].astype(np.float64)),
-        "wing_area_ft2": pa.array(axes["wing_area_ft2"].astype(np.float64)),
-        "sweep_deg": pa.array(axes["sweep_deg"].astype(np.float64)),
-        "engine": _string_column(chunk.engine, n),
-        "bpr": pa.array(np.full(n, spec.bpr(chunk.engine))),
-        "fuel_law": _string_column(chunk.fuel_law, n),
-        "wave_drag": pa.array(axes["wave_drag"]),
-    }
-    for name in FIXED_COLUMNS:
-        dtype = np.int64 if name == "engines_operating" else np.float64
-        columns[name] = pa.array(np.full(n, fixed[name], dtype=dtype))
-    for column in wanted:
-        pt = "max_level" if column.startswith("max_level_") else column.split("_", 1)[0]
-        columns[column] = _arrow(fields[pt][schemas.field_of(column)])
-    points = pa.table(columns)
+    roots = solve_speeds(model, ratios[0] if plan.has_econ else None, backend, bool(wanted["lrc"]))
+    if wanted["max_level"]:
+        roots["max_level"] = solve_envelope(model, backend)["max_level"]
+    series = _input_frame(plan, chunk, ids, axes, fixed)
+    for pt, columns in wanted.items():
+        if columns:
+            names = [schemas.field_of(c) for c in columns]
+            values = evaluate_at_mach(model, roots[pt].mach, roots[pt], names)
+            series += [_output_series(c, values[f]) for c, f in zip(columns, names, strict=True)]
+    points = pl.DataFrame(series)
 
     econ = None
     if plan.has_econ:
         cis = spec.cost_index
+        names = [schemas.field_of(c) for c in spec.econ_columns]
         per_ci = []
         for k, ratio in enumerate(ratios):
             root = roots["econ"] if k == 0 else _solve_econ(model, backend, roots, ratio)
-            per_ci.append(evaluate_at_mach(model, root.mach, root))
+            per_ci.append(evaluate_at_mach(model, root.mach, root, names))
         rows = n * len(cis)
-        econ_columns = {
-            "point_id": pa.array(np.repeat(ids, len(cis))),
-            "cost_index": pa.array(np.tile(np.asarray(cis, dtype=np.float64), n)),
-            "engine": _string_column(chunk.engine, rows),
-            "fuel_law": _string_column(chunk.fuel_law, rows),
-        }
-        for column in spec.econ_columns:
-            name = schemas.field_of(column)
-            stacked = np.stack([np.asarray(f[name]) for f in per_ci], axis=1).reshape(-1)
-            econ_columns[column] = _arrow(stacked)
-        econ = pa.table(econ_columns)
+        econ_series = [
+            pl.Series("point_id", np.repeat(ids, len(cis))),
+            pl.Series("cost_index", np.tile(np.asarray(cis, dtype=np.float64), n)),
+            _constant("engine", chunk.engine, rows, pl.String),
+            _constant("fuel_law", chunk.fuel_law, rows, pl.String),
+        ]
+        for column, name in zip(spec.econ_columns, names, strict=True):
+            stacked = np.stack([f[name] for f in per_ci], axis=1).reshape(-1)
+            econ_series.append(_output_series(column, stacked))
+        econ = pl.DataFrame(econ_series)
     return points, econ
 
 
@@ -263,35 +265,22 @@ def _schemas(spec: Spec):
     return _SCHEMAS[key]
 
 
-def _validate(spec: Spec, table: pa.Table, which: str) -> None:
+def _validate(spec: Spec, table: pl.DataFrame, which: str) -> None:
     points_schema, econ_schema = _schemas(spec)
     schema = points_schema if which == "points" else econ_schema
     import pandera.errors
 
     try:
-        schema.validate(pl.from_arrow(table), lazy=False)
+        schema.validate(table, lazy=False)
     except (pandera.errors.SchemaError, pandera.errors.SchemaErrors) as error:
         raise RuntimeError(f"{which} chunk failed schema {schema.name}: {error}") from None
 
 
-def _write_atomic(table: pa.Table, final: Path) -> int:
+def _write_atomic(table: pl.DataFrame, final: Path) -> int:
     final.parent.mkdir(parents=True, exist_ok=True)
     tmp = final.parent / f".{final.name}.{os.getpid()}-{uuid.uuid4().hex[:12]}.tmp"
     try:
-        floats = [
-            f.name
-            for f in table.schema
-            if f.name in schemas.ALL_OUTPUTS and pa.types.is_floating(f.type)
-        ]
-        pq.write_table(
-            table,
-            tmp,
-            compression="zstd",
-            compression_level=1,
-            use_dictionary=list(INPUT_COLUMNS[1:]) + ["cost_index"],
-            use_byte_stream_split=floats or False,  # ~20 % smaller float columns
-            row_group_size=1 << 20,
-        )
+        table.write_parquet(tmp, compression="zstd", compression_level=1, row_group_size=1 << 20)
         size = tmp.stat().st_size
         os.replace(tmp, final)
     finally:
@@ -315,8 +304,8 @@ def run_chunk(plan: Plan, index: int) -> dict:
     size += _write_atomic(points, out / plan.relative_path(POINTS_DIR, chunk))
     return {
         "index": index,
-        "rows": points.num_rows,
-        "econ_rows": 0 if econ is None else econ.num_rows,
+        "rows": points.height,
+        "econ_rows": 0 if econ is None else econ.height,
         "bytes": size,
         "seconds": round(time.perf_counter() - started, 4),
         "host": os.uname().nodename,
