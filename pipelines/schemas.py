@@ -143,7 +143,8 @@ def _input_columns(spec=None) -> dict[str, pa.Column]:
         columns[name] = pa.Column(pl.Float64, checks, nullable=False)
     columns["engine"] = pa.Column(pl.String, allowed("engine"), nullable=False)
     columns["bpr"] = pa.Column(pl.Float64, pa.Check.ge(0.0), nullable=False)
-    fuel_checks = [pa.Check.isin(list(FUEL_LAWS))] + allowed("fuel_law")
+    # a spec's fuel laws are among FUEL_LAWS (load_spec checks), so one isin pass is enough
+    fuel_checks = allowed("fuel_law") or [pa.Check.isin(list(FUEL_LAWS))]
     columns["fuel_law"] = pa.Column(pl.String, fuel_checks, nullable=False)
     columns["wave_drag"] = pa.Column(pl.Boolean, allowed("wave_drag"), nullable=False)
     for name in FIXED_FLOAT_COLUMNS:
@@ -179,9 +180,29 @@ def econ_schema(columns=None, spec=None) -> pa.DataFrameSchema:
         "fuel_law": inputs["fuel_law"],
     }
     schema.update({c: _output_column(c) for c in outputs})
-    return pa.DataFrameSchema(
-        schema, strict=True, unique=["point_id", "cost_index"], name="sweep_econ"
-    )
+    if spec is None:
+        return pa.DataFrameSchema(
+            schema, strict=True, unique=["point_id", "cost_index"], name="sweep_econ"
+        )
+    unique = _unique_point_and_cost_index(spec.cost_index)
+    return pa.DataFrameSchema(schema, checks=[unique], strict=True, name="sweep_econ")
+
+
+def _unique_point_and_cost_index(cost_indices) -> pa.Check:
+    """No two rows share (point_id, cost_index), for a spec's cost indices: the integer key
+    point_id·C + (position of the cost index in the spec) is one-to-one on valid rows, and
+    counting distinct int64 keys is ~5x faster than pandera's generic multi-column `unique`."""
+    values = [float(ci) for ci in cost_indices]
+    positions = list(range(len(values)))
+
+    def check(data) -> bool:
+        position = pl.col("cost_index").replace_strict(
+            values, positions, default=None, return_dtype=pl.Int64
+        )
+        key = pl.col("point_id") * len(values) + position
+        return data.lazyframe.select(key.n_unique() == pl.len()).collect().item()
+
+    return pa.Check(check, name="unique_point_id_and_cost_index")
 
 
 def numpy_dtype(column: str):

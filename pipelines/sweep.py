@@ -20,6 +20,7 @@ import shutil
 import sys
 import time
 import uuid
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from functools import lru_cache
@@ -289,21 +290,19 @@ def _write_atomic(table: pl.DataFrame, final: Path) -> int:
     return size
 
 
-def run_chunk(plan: Plan, index: int) -> dict:
-    """Compute, validate and commit one chunk (the unit of work in-process and on Dask workers)."""
-    started = time.perf_counter()
-    chunk = plan.chunks[index]
-    points, econ = compute_chunk(plan, chunk)
+def commit_chunk(plan: Plan, chunk: Chunk, points, econ, started: float) -> dict:
+    """Validate one computed chunk and write it (econ part first: a chunk counts as committed
+    once its points part exists)."""
     _validate(plan.spec, points, "points")
     if econ is not None:
         _validate(plan.spec, econ, "econ")
     out = Path(plan.out)
     size = 0
-    if econ is not None:  # econ first: a chunk counts as committed once its points part exists
+    if econ is not None:
         size += _write_atomic(econ, out / plan.relative_path(ECON_DIR, chunk))
     size += _write_atomic(points, out / plan.relative_path(POINTS_DIR, chunk))
     return {
-        "index": index,
+        "index": chunk.index,
         "rows": points.height,
         "econ_rows": 0 if econ is None else econ.height,
         "bytes": size,
@@ -311,6 +310,14 @@ def run_chunk(plan: Plan, index: int) -> dict:
         "host": os.uname().nodename,
         "pid": os.getpid(),
     }
+
+
+def run_chunk(plan: Plan, index: int) -> dict:
+    """Compute, validate and commit one chunk (the unit of work on Dask workers)."""
+    started = time.perf_counter()
+    chunk = plan.chunks[index]
+    points, econ = compute_chunk(plan, chunk)
+    return commit_chunk(plan, chunk, points, econ, started)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -559,8 +566,21 @@ class _Progress:
 
 
 def _execute_in_process(plan: Plan, pending: list[int], on_done) -> None:
-    for index in pending:
-        on_done(run_chunk(plan, index))
+    """Chunks in order, computing chunk k+1 while a second thread validates and writes chunk k
+    (the kernels, numpy, polars and the parquet writer release the GIL); at most one chunk waits
+    to be written, so memory stays bounded by two chunks."""
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="mrc-commit") as writer:
+        waiting = None
+        for index in pending:
+            started = time.perf_counter()
+            chunk = plan.chunks[index]
+            points, econ = compute_chunk(plan, chunk)
+            if waiting is not None:
+                on_done(waiting.result())
+            waiting = writer.submit(commit_chunk, plan, chunk, points, econ, started)
+            del points, econ
+        if waiting is not None:
+            on_done(waiting.result())
 
 
 def _execute_dask(plan: Plan, pending: list[int], on_done, workers=None, scheduler=None) -> None:

@@ -135,6 +135,14 @@ def test_layout_manifest_and_schemas(small_sweep):
     bad = points.with_columns(pl.lit(1.5).alias("mrc_mach"))
     with pytest.raises(Exception, match="mrc_mach"):
         points_schema(points.columns).validate(bad)
+    # a repeated (point_id, cost_index) pair fails both the spec's and the generic schema
+    repeated = pl.concat([econ, econ.head(1)])
+    for schema in (econ_schema(econ.columns, spec), econ_schema(econ.columns)):
+        with pytest.raises(Exception, match="unique|duplicate"):
+            schema.validate(repeated)
+    same_ci = econ.with_columns(pl.lit(econ["cost_index"][0]).alias("cost_index"))
+    with pytest.raises(Exception, match="unique_point_id_and_cost_index"):
+        econ_schema(econ.columns, spec).validate(same_ci)
     # factorial order: altitude fastest, engine outermost
     first = points.head(4)
     assert first["altitude_ft"].to_list() == [25000.0, 33000.0, 41000.0, 25000.0]
