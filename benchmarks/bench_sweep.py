@@ -2,13 +2,16 @@
 
     python benchmarks/bench_sweep.py                 # 10,000,000 points, in-process and --workers 2
     python benchmarks/bench_sweep.py --points 1000000 --modes in-process
-    python benchmarks/bench_sweep.py --columns mrc_mach,mrc_range_nm --points 100000000
+    python benchmarks/bench_sweep.py --points 100000000 --modes in-process --all-columns no
 
-Each run is `python -m pipelines.cli sweep SPEC --out data/sweeps/bench-<mode>` in a subprocess;
-peak RSS is the largest sum of RSS over the process tree (driver + Dask workers), sampled every
-0.1 s. Prints points/s, peak RSS and bytes on disk per run and ends with one JSON line
-{"points_per_s", "peak_rss_mb", "bytes_per_point", ...} (points/s: the fastest mode; RSS: the
-largest; bytes: per design point, points + ECON tables).
+Each study runs twice per mode: with every output column (the default dataset) and with the
+`--subset` columns (default mrc_mach, mrc_range_nm, lrc_mach, econ_mach: what a designer
+screening a large study keeps). Each run is `python -m pipelines.cli sweep SPEC --out
+data/sweeps/bench-<mode>` in a subprocess; peak RSS is the largest sum of RSS over the process
+tree (driver + Dask workers), sampled every 0.1 s. Prints points/s, peak RSS and bytes on disk
+per run and ends with one JSON line {"points_per_s", "peak_rss_mb", "bytes_per_point", ...}:
+points/s and bytes of the fastest all-column mode (or of the subset when all columns are not
+run), `subset_points_per_s` of the fastest subset mode, RSS the largest of all runs.
 """
 
 import argparse
@@ -24,6 +27,7 @@ import psutil
 
 REPO = Path(__file__).resolve().parent.parent
 OUT = REPO / "data" / "sweeps"
+SUBSET = ("mrc_mach", "mrc_range_nm", "lrc_mach", "econ_mach")
 
 
 def spec_text(points: int, columns: list[str] | None) -> tuple[str, int]:
@@ -105,37 +109,54 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--points", type=int, default=10_000_000)
     parser.add_argument("--modes", default="in-process,workers-2", help="comma-separated")
-    parser.add_argument("--columns", default=None, help="comma-separated output columns to keep")
+    parser.add_argument("--subset", default=",".join(SUBSET), help="comma-separated columns")
+    parser.add_argument("--all-columns", choices=("yes", "no"), default="yes")
     parser.add_argument("--backend", default="auto")
     parser.add_argument("--keep", action="store_true", help="keep the datasets")
     args = parser.parse_args(argv)
-    columns = args.columns.split(",") if args.columns else None
-    text, points = spec_text(args.points, columns)
+    studies = {}
+    if args.all_columns == "yes":
+        studies["all columns"] = None
+    if args.subset:
+        studies["subset"] = args.subset.split(",")
     OUT.mkdir(parents=True, exist_ok=True)
-    spec = OUT / "bench-spec.toml"
-    spec.write_text(text)
-    print(f"study: {points:,} design points x 3 cost indices ({spec})")
     results = {}
-    for mode in args.modes.split(","):
-        extra = ["--backend", args.backend]
-        if mode.startswith("workers-"):
-            extra += ["--workers", mode.split("-", 1)[1]]
-        out = OUT / f"bench-{mode}"
-        result = run(spec, out, extra)
-        results[mode] = result
-        print(
-            f"{mode:>12}: {result['points_per_s']:>12,.0f} points/s  {result['seconds']:8.1f} s  "
-            f"peak RSS {result['peak_rss_mb']:8,.0f} MB  {result['bytes_on_disk'] / 1e9:6.2f} GB "
-            f"on disk ({result['bytes_per_point']:.1f} B/point)"
-        )
-        if not args.keep:
-            shutil.rmtree(out)
+    for study, columns in studies.items():
+        text, points = spec_text(args.points, columns)
+        spec = OUT / f"bench-spec-{'all' if columns is None else 'subset'}.toml"
+        spec.write_text(text)
+        kept = "every output column" if columns is None else ", ".join(columns)
+        print(f"study: {points:,} design points x 3 cost indices, {kept} ({spec})")
+        for mode in args.modes.split(","):
+            extra = ["--backend", args.backend]
+            if mode.startswith("workers-"):
+                extra += ["--workers", mode.split("-", 1)[1]]
+            out = OUT / f"bench-{mode}"
+            result = run(spec, out, extra)
+            results[f"{study}, {mode}"] = result
+            print(
+                f"{mode:>12}: {result['points_per_s']:>12,.0f} points/s  "
+                f"{result['seconds']:8.1f} s  peak RSS {result['peak_rss_mb']:8,.0f} MB  "
+                f"{result['bytes_on_disk'] / 1e9:6.2f} GB on disk "
+                f"({result['bytes_per_point']:.1f} B/point)"
+            )
+            if not args.keep:
+                shutil.rmtree(out)
+
+    def best(study):
+        runs = [r for k, r in results.items() if k.startswith(study + ",")]
+        return max(runs, key=lambda r: r["points_per_s"]) if runs else None
+
+    headline = best("all columns") or best("subset")
+    subset = best("subset")
     summary = {
-        "points_per_s": max(r["points_per_s"] for r in results.values()),
+        "points_per_s": headline["points_per_s"],
         "peak_rss_mb": max(r["peak_rss_mb"] for r in results.values()),
-        "bytes_per_point": max(r["bytes_per_point"] for r in results.values()),
-        "points": points,
-        "modes": results,
+        "bytes_per_point": headline["bytes_per_point"],
+        "subset_points_per_s": subset["points_per_s"] if subset else None,
+        "subset_seconds": subset["seconds"] if subset else None,
+        "points": args.points,
+        "runs": results,
     }
     print(json.dumps(summary, separators=(", ", ": ")))
     return 0 if math.isfinite(summary["points_per_s"]) else 1

@@ -3,7 +3,6 @@
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from .atmosphere import GAMMA
 from .validation import check_range
@@ -44,6 +43,8 @@ def critical_mach_from_cp(cp_inc: float, sweep_deg: float = 0.0) -> CriticalMach
     """
     cp = float(check_range("cp_inc", cp_inc, -3.0, 0.0, high_open=True))
     sweep = float(check_range("sweep_deg", sweep_deg, 0.0, SWEEP_LIMIT_DEG, "deg"))
+
+    from scipy.optimize import brentq  # imported here: scipy.optimize costs ~0.5 s to import
 
     def residual(mach_n):
         return prandtl_glauert_cp(cp, mach_n) - sonic_pressure_coefficient(mach_n)

@@ -25,7 +25,8 @@ def korn_mach_dd_zero_lift(sweep_rad, technology_factor, thickness_ratio):
 
 def korn_lift_slope(sweep_rad, korn_slope):
     """κ/cos³Λ, the lift slope of eq 12 (the `e` coefficient of eq 17)."""
-    return korn_slope / np.cos(sweep_rad) ** 3
+    cos_sweep = np.cos(sweep_rad)
+    return korn_slope / (cos_sweep * cos_sweep * cos_sweep)
 
 
 def korn_mach_dd(cl, sweep_rad, technology_factor, thickness_ratio, korn_slope):
