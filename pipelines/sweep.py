@@ -40,7 +40,7 @@ from mrc_core.cruise import (
     solve_envelope,
     solve_speeds,
 )
-from mrc_core.solver import solve_econ
+from mrc_core.solver import Root, solve_econ
 
 from . import schemas
 from .schemas import AXIS_ORDER, FIXED_COLUMNS, INPUT_COLUMNS, PARTITION_KEYS
@@ -60,6 +60,8 @@ ECON_DIR = "econ"
 MANIFEST_INTERVAL_S = 1.0
 TMP_PATTERN = re.compile(r"^\.part-\d+\.parquet\.[0-9a-f-]+\.tmp$")
 PART_PATTERN = re.compile(r"^part-(\d+)\.parquet$")
+# snappy: ~45 % less CPU than zstd level 1 for ~10 % more bytes (the write is the costliest step)
+PARQUET_COMPRESSION = "snappy"
 
 
 class SweepError(ValueError):
@@ -221,22 +223,26 @@ def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pl.DataFrame, pl.DataFrame 
     roots = solve_speeds(model, ratios[0] if plan.has_econ else None, backend, bool(wanted["lrc"]))
     if wanted["max_level"]:
         roots["max_level"] = solve_envelope(model, backend)["max_level"]
+    econ_roots = []
+    if plan.has_econ:
+        econ_roots = [roots["econ"]]
+        econ_roots += [_solve_econ(model, backend, roots, ratio) for ratio in ratios[1:]]
+    econ_names = [schemas.field_of(c) for c in spec.econ_columns]
+    jobs = [(roots[pt], [schemas.field_of(c) for c in cols]) for pt, cols in wanted.items() if cols]
+    jobs += [(root, econ_names) for root in econ_roots if econ_names]
+    values = iter(_evaluate_jobs(model, jobs))
+
     series = _input_frame(plan, chunk, ids, axes, fixed)
-    for pt, columns in wanted.items():
+    for columns in wanted.values():
         if columns:
-            names = [schemas.field_of(c) for c in columns]
-            values = evaluate_at_mach(model, roots[pt].mach, roots[pt], names)
-            series += [_output_series(c, values[f]) for c, f in zip(columns, names, strict=True)]
+            fields = next(values)
+            series += [_output_series(c, fields[schemas.field_of(c)]) for c in columns]
     points = pl.DataFrame(series)
 
     econ = None
     if plan.has_econ:
         cis = spec.cost_index
-        names = [schemas.field_of(c) for c in spec.econ_columns]
-        per_ci = []
-        for k, ratio in enumerate(ratios):
-            root = roots["econ"] if k == 0 else _solve_econ(model, backend, roots, ratio)
-            per_ci.append(evaluate_at_mach(model, root.mach, root, names))
+        per_ci = [next(values) for _ in econ_roots]
         rows = n * len(cis)
         econ_series = [
             pl.Series("point_id", np.repeat(ids, len(cis))),
@@ -244,11 +250,27 @@ def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pl.DataFrame, pl.DataFrame 
             _constant("engine", chunk.engine, rows, pl.String),
             _constant("fuel_law", chunk.fuel_law, rows, pl.String),
         ]
-        for column, name in zip(spec.econ_columns, names, strict=True):
+        for column, name in zip(spec.econ_columns, econ_names, strict=True):
             stacked = np.stack([f[name] for f in per_ci], axis=1).reshape(-1)
             econ_series.append(_output_series(column, stacked))
         econ = pl.DataFrame(econ_series)
     return points, econ
+
+
+def _evaluate_jobs(model, jobs) -> list[dict]:
+    """`evaluate_at_mach` for each (root, field names) job, in order. Jobs asking for the same
+    fields are evaluated in one call on their stacked Mach numbers, so the per-condition
+    terms (Korn, thrust lapse with altitude, ...) are computed once for all of them."""
+    groups: dict[tuple, list[int]] = {}
+    for j, (_, names) in enumerate(jobs):
+        groups.setdefault(tuple(names), []).append(j)
+    results: list = [None] * len(jobs)
+    for names, members in groups.items():
+        stacked = Root(*(np.stack([getattr(jobs[j][0], f) for j in members]) for f in Root._fields))
+        fields = evaluate_at_mach(model, stacked.mach, stacked, names)
+        for row, j in enumerate(members):
+            results[j] = {name: value[row] for name, value in fields.items()}
+    return results
 
 
 _SCHEMAS: dict = {}
@@ -281,7 +303,7 @@ def _write_atomic(table: pl.DataFrame, final: Path) -> int:
     final.parent.mkdir(parents=True, exist_ok=True)
     tmp = final.parent / f".{final.name}.{os.getpid()}-{uuid.uuid4().hex[:12]}.tmp"
     try:
-        table.write_parquet(tmp, compression="zstd", compression_level=1, row_group_size=1 << 20)
+        table.write_parquet(tmp, compression=PARQUET_COMPRESSION, row_group_size=1 << 20)
         size = tmp.stat().st_size
         os.replace(tmp, final)
     finally:
