@@ -13,6 +13,7 @@ cluster (`scheduler=ADDRESS`). Workers write their own parts (DIR must be on a f
 worker sees); only chunk numbers, paths and counts travel back to the driver.
 """
 
+import fcntl
 import json
 import os
 import re
@@ -21,6 +22,7 @@ import sys
 import time
 import uuid
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from functools import lru_cache
@@ -55,6 +57,7 @@ MEMORY_PER_POINT = 1500
 MEMORY_PER_POINT_PER_CI = 350
 MEMORY_PER_CHUNK = 1_500_000_000
 MANIFEST = "manifest.json"
+LOCK = ".mrc-sweep.lock"  # held (flock) by the running driver; ignored when DIR is checked
 POINTS_DIR = "points"
 ECON_DIR = "econ"
 MANIFEST_INTERVAL_S = 1.0
@@ -476,7 +479,7 @@ def prepare(spec: Spec, out, chunk_size=None, backend="auto", force=False):
     out = Path(out).resolve()
     if out.exists() and not out.is_dir():
         raise SweepError(f"--out {out} exists and is not a directory")
-    fresh = not out.exists() or not any(out.iterdir())
+    fresh = not out.exists() or not any(p.name != LOCK for p in out.iterdir())
     if fresh:
         size = chunk_size or spec.chunk_size or DEFAULT_CHUNK_SIZE
         manifest = None
@@ -659,8 +662,38 @@ def run_sweep(
         raise SweepError(f"--workers = {workers} is outside the valid range [1, 1024]")
     if chunk_size is not None and not 1 <= chunk_size <= 10_000_000:
         raise SweepError(f"--chunk-size = {chunk_size} is outside the valid range [1, 10,000,000]")
-    plan, manifest, done = prepare(spec, out, chunk_size, backend, force)
-    out = Path(plan.out)
+    with _exclusive(Path(out)):
+        plan, manifest, done = prepare(spec, out, chunk_size, backend, force)
+        return _run(plan, manifest, done, workers, scheduler, backend, quiet, progress)
+
+
+@contextmanager
+def _exclusive(out: Path):
+    """Hold an exclusive lock on DIR for the whole run, so that a second `mrc sweep` on the same
+    DIR is refused instead of racing the first. The OS drops the lock when the process dies, so
+    a killed run can be resumed at once."""
+    if out.exists() and not out.is_dir():
+        raise SweepError(f"--out {out} exists and is not a directory")
+    created = not out.exists()
+    out.mkdir(parents=True, exist_ok=True)
+    handle = open(out / LOCK, "a")  # held open (and locked) for the run
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        handle.close()
+        raise SweepError(
+            f"another mrc sweep is running on {out}; wait for it to finish or choose another --out"
+        ) from None
+    try:
+        yield
+    finally:
+        handle.close()
+        if created and [p.name for p in out.iterdir()] == [LOCK]:  # refused before any output
+            shutil.rmtree(out)
+
+
+def _run(plan: Plan, manifest, done, workers, scheduler, backend, quiet, progress) -> dict:
+    spec, out = plan.spec, Path(plan.out)
     pending = [c.index for c in plan.chunks if c.index not in done]
     mode = (
         f"scheduler {scheduler}"

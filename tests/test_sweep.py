@@ -434,3 +434,16 @@ def test_numpy_and_default_backend_agree(small_sweep, tmp_path):
                 left[column].to_numpy(), right[column].to_numpy(), rtol=1e-9, err_msg=column
             )
     assert run_cli("summarize", other, "--by", "engine").returncode == 0
+
+
+def test_second_sweep_on_a_running_dir_is_refused(tiny, capsys):
+    import fcntl
+
+    from pipelines.sweep import LOCK
+
+    spec, out = tiny
+    with open(out / LOCK, "a") as held:  # what a running `mrc sweep` holds
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        _refused(capsys, spec, out, "another mrc sweep is running on")
+    manifest = run_sweep(spec, out, backend="numpy")  # released: the rerun goes ahead
+    assert manifest["status"] == "complete"
