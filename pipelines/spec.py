@@ -499,10 +499,10 @@ def spec_from_dict(data: dict, source: str = "<spec>", base_dir=None) -> Spec:
     )
 
 
-# Bytes per value on disk, from zstd parquet of real sweeps (benchmarks/bench_sweep.py measures
-# ~447 B per point with all outputs and 3 cost indices; this estimate gives ~500):
-# float outputs compress little, inputs and flags are mostly runs and dictionary pages.
-BYTES_PER_FLOAT_OUTPUT = 5.0
+# Bytes per value on disk, from the snappy parquet `mrc sweep` writes (measured with every output
+# column: 469, 716 and 1,554 B per point with 1, 3 and 10 cost indices; this estimate gives 498,
+# 744 and 1,619): float outputs barely compress, inputs and flags are mostly runs.
+BYTES_PER_FLOAT_OUTPUT = 7.5
 BYTES_PER_OTHER_OUTPUT = 0.5
 BYTES_PER_INPUT_ROW = 3.0
 
