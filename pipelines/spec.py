@@ -500,7 +500,7 @@ def spec_from_dict(data: dict, source: str = "<spec>", base_dir=None) -> Spec:
 
 
 # Bytes per value on disk, from the snappy parquet `mrc sweep` writes (measured with every output
-# column: 469, 716 and 1,554 B per point with 1, 3 and 10 cost indices; this estimate gives 498,
+# column: 469, 716 and 1,554 B per point with 1, 3 and 10 cost indices; this estimate gives 494,
 # 744 and 1,619): float outputs barely compress, inputs and flags are mostly runs.
 BYTES_PER_FLOAT_OUTPUT = 7.5
 BYTES_PER_OTHER_OUTPUT = 0.5
