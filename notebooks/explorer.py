@@ -46,6 +46,8 @@ class vega_chart(UIElement[dict, list]):
 
     It feeds marimo's own `marimo-vega` front-end component a ready Vega-Lite dict, skipping
     altair's object tree (~50 ms a chart), so the explorer updates within its 100 ms budget.
+    Bind it to a variable of its own (not in a dict): marimo re-runs the cells that read a UI
+    element only through such a name.
     """
 
     _name = "marimo-vega"
@@ -132,6 +134,32 @@ def status_line(elapsed_ms: float, budget_ms: float = 100.0) -> str:
     )
 
 
+@app.function
+def cruise_tables(view) -> str:
+    """The explorer's three tables as HTML."""
+    return (
+        f"<style>{views.TABLE_CSS}</style>"
+        + views.html_table(view.table, views.POINT_COLUMNS, "points", "Operating points")
+        + views.html_table(
+            view.delta, views.DELTA_COLUMNS, "wave-delta", "With / without wave drag"
+        )
+        + views.html_table(
+            view.fuel_laws, views.FUEL_LAW_COLUMNS, "fuel-laws", "MRC by fuel law (Table 4)"
+        )
+    )
+
+
+@app.function
+def selection_css(point_ids) -> str:
+    """A style rule that highlights the rows of `point_ids` in the operating-point tables."""
+    rows = [
+        f'table#{table} tr[data-point="{json.dumps(str(key))[1:-1]}"]'
+        for key in point_ids
+        for table in ("points", "wave-delta")
+    ]
+    return (",".join(rows) + "{background:#fff3bf}") if rows else ""
+
+
 @app.cell(hide_code=True)
 def _():
     mo.md(r"""
@@ -205,7 +233,7 @@ def _(aircraft_file, aircraft_ui):
 
 
 @app.cell
-def _(airplane, start):
+def _(aircraft_error, aircraft_file, aircraft_ui, airplane, start):
     _engines = sorted(airplane.engines)
     _engine = (start["engine"] or airplane.default_engine).lower()
     engine_ui = mo.ui.dropdown(
@@ -259,6 +287,18 @@ def _(airplane, start):
     reserve_ui = mo.ui.number(
         0, 0.5, step=0.01, value=start["reserve_fraction"], label="Reserve fraction"
     )
+    # Shown by the cell that makes them: a cell that only displayed them would re-run (and
+    # re-send all the controls) on every change of any of them.
+    mo.output.replace(
+        mo.vstack(
+            [
+                mo.hstack([aircraft_ui, aircraft_file, engine_ui, fuel_law_ui, wave_ui], wrap=True),
+                mo.hstack([altitude_ui, weight_ui, area_ui, isa_ui, reserve_ui], wrap=True),
+                mo.hstack([sweep_ui, korn_ui, tc_ui, ci_ui], wrap=True),
+                mo.callout(aircraft_error, kind="danger") if aircraft_error else mo.md(""),
+            ]
+        )
+    )
     return (
         altitude_ui,
         area_ui,
@@ -277,35 +317,6 @@ def _(airplane, start):
 
 @app.cell
 def _(
-    aircraft_error,
-    aircraft_file,
-    aircraft_ui,
-    altitude_ui,
-    area_ui,
-    ci_ui,
-    engine_ui,
-    fuel_law_ui,
-    isa_ui,
-    korn_ui,
-    reserve_ui,
-    sweep_ui,
-    tc_ui,
-    wave_ui,
-    weight_ui,
-):
-    mo.vstack(
-        [
-            mo.hstack([aircraft_ui, aircraft_file, engine_ui, fuel_law_ui, wave_ui], wrap=True),
-            mo.hstack([altitude_ui, weight_ui, area_ui, isa_ui, reserve_ui], wrap=True),
-            mo.hstack([sweep_ui, korn_ui, tc_ui, ci_ui], wrap=True),
-            mo.callout(aircraft_error, kind="danger") if aircraft_error else mo.md(""),
-        ]
-    )
-    return
-
-
-@app.cell
-def _(
     aircraft_name,
     altitude_ui,
     area_ui,
@@ -320,7 +331,12 @@ def _(
     wave_ui,
     weight_ui,
 ):
-    inputs = {
+    # The whole update, start to end, in one cell that every control feeds (the airplane
+    # controls through the cells above): the solve, the tables and the charts (the element's
+    # HTML, its Vega-Lite spec and data included) are built, then timed, then shown — the
+    # tables and the status line here, the charts by the cell after the selection's.
+    _started = time.perf_counter()
+    _inputs = {
         "aircraft": aircraft_name,
         "engine": engine_ui.value,
         "altitude_ft": float(altitude_ui.value) * 100.0,
@@ -335,58 +351,45 @@ def _(
         "isa_dev_c": isa_ui.value,
         "reserve_fraction": reserve_ui.value,
     }
-    return (inputs,)
-
-
-@app.cell
-def _(inputs):
-    _t0 = time.perf_counter()
     try:
-        for _name, _value in inputs.items():
+        for _name, _value in _inputs.items():
             if _value is None:
                 raise ValueError(f"{_name}: enter a value")
-        view = views.compute_view(inputs)
-        specs = views.cruise_specs(view)
-        charts = {name: vega_chart(spec) for name, spec in specs.items()}
-        error = None
-    except ValueError as _error:
-        view, charts, error = None, {}, str(_error)
-    compute_ms = (time.perf_counter() - _t0) * 1000.0
-    return charts, compute_ms, error, view
+        view = views.compute_view(_inputs)
+        _tables = mo.Html(cruise_tables(view))
+        chart = vega_chart(views.explorer_spec(view))
+        _error = None
+    except ValueError as _caught:
+        view, chart, _error = None, None, str(_caught)
+    # The charts' cell gets the element in a list, not by its name: a click in the charts (a
+    # new value of `chart`) then re-runs only the selection's cell, never re-sends the charts.
+    chart_list = [] if chart is None else [chart]
+    update_ms = (time.perf_counter() - _started) * 1000.0
+    if _error is None:
+        mo.output.replace(
+            mo.vstack(
+                [
+                    mo.md(f"**{view.description}**"),
+                    mo.Html(f'<p id="status-line"><small>{status_line(update_ms)}</small></p>'),
+                    _tables,
+                ]
+            )
+        )
+    else:
+        mo.output.replace(mo.callout(mo.md(f"**Invalid input:** {_error}"), kind="danger"))
+    return chart, chart_list, update_ms, view
 
 
 @app.cell
-def _(charts, compute_ms, error, view):
-    mo.stop(error is not None, mo.callout(mo.md(f"**Invalid input:** {error}"), kind="danger"))
-    _t0 = time.perf_counter()
-    picked = set(charts["sar"].value) | set(charts["range"].value)
-    tables = mo.Html(
-        f"<style>{views.TABLE_CSS}</style>"
-        + views.html_table(view.table, views.POINT_COLUMNS, "points", "Operating points", picked)
-        + views.html_table(
-            view.delta, views.DELTA_COLUMNS, "wave-delta", "With / without wave drag", picked
-        )
-        + views.html_table(
-            view.fuel_laws, views.FUEL_LAW_COLUMNS, "fuel-laws", "MRC by fuel law (Table 4)"
-        )
-    )
-    total_ms = compute_ms + (time.perf_counter() - _t0) * 1000.0
+def _(chart, view):
+    # A click on a point: highlight its rows in the tables above (a style rule, so they are not
+    # redrawn) and list it.
+    mo.stop(chart is None or not chart.value)
+    _picked = sorted(chart.value)
+    _rows = view.table.filter(pl.col("point_id").is_in(_picked))
     mo.vstack(
         [
-            mo.md(f"**{view.description}**"),
-            mo.Html(f'<p id="status-line"><small>{status_line(total_ms)}</small></p>'),
-            tables,
-        ]
-    )
-    return (picked,)
-
-
-@app.cell
-def _(picked, view):
-    mo.stop(view is None or not picked)
-    _rows = view.table.filter(pl.col("point_id").is_in(sorted(picked)))
-    mo.vstack(
-        [
+            mo.Html(f"<style>{selection_css(_picked)}</style>"),
             mo.md("**Selected point(s)** — double-click the chart to clear"),
             mo.ui.table(_rows.drop("cost_index"), selection=None, show_download=False),
         ]
@@ -395,15 +398,8 @@ def _(picked, view):
 
 
 @app.cell
-def _(charts, error):
-    mo.stop(error is not None)
-    mo.vstack(
-        [
-            mo.hstack([charts["sar"], charts["range"]], wrap=True),
-            mo.hstack([charts["drag"], charts["thrust"]], wrap=True),
-            mo.hstack([charts["econ"]], wrap=True),
-        ]
-    )
+def _(chart_list):
+    mo.vstack(chart_list)
     return
 
 

@@ -13,6 +13,7 @@ One place for what the explorer (`notebooks/explorer.py`), the sweep browser
   a mail client or printed to PDF.
 """
 
+import contextlib
 import functools
 import html
 import json
@@ -25,8 +26,8 @@ import altair as alt
 import numpy as np
 import polars as pl
 
-from mrc_core import cruise_points, load_aircraft, mach_curve
-from mrc_core.cruise import resolve_backend
+from mrc_core import conditions, cruise_points, load_aircraft, mach_curve
+from mrc_core.cruise import build_model, evaluate_at_mach, resolve_backend, solve_speeds
 
 DEFAULT_INPUTS = {
     "aircraft": "reference",
@@ -148,15 +149,97 @@ def _pct(new, old):
 
 def cached_aircraft(name_or_path):
     """`load_aircraft`, re-read only when the file changes (TOML parsing costs milliseconds)."""
+    return _load_aircraft(*_aircraft_key(name_or_path))
+
+
+def _aircraft_key(name_or_path) -> tuple:
     text = str(name_or_path)
     path = Path(text)
-    stamp = path.stat().st_mtime_ns if path.exists() else None
-    return _load_aircraft(text, stamp)
+    return text, path.stat().st_mtime_ns if path.exists() else None
 
 
 @functools.lru_cache(maxsize=32)
 def _load_aircraft(text: str, stamp):
     return load_aircraft(text)
+
+
+@contextlib.contextmanager
+def _one_solver_thread():
+    """Solve one condition (a few dozen points) on the calling thread: numba's thread pool only
+    adds hand-offs there, which cost tens of ms when the cores are busy (a browser drawing the
+    charts, other work), for a 4 ms solve. The setting is the calling thread's and is restored."""
+    try:
+        import numba
+    except ImportError:
+        yield
+        return
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
+
+
+# Per-condition solves, cached: a control that leaves a part's inputs alone (the wave-drag
+# switch, the cost indices, the fuel law for the other laws' MRC) reuses it, and so does a
+# return to an earlier condition. `key` is the sorted solver inputs with the airplane as
+# (name or path, file stamp); results are read-only.
+
+
+def _solver_kwargs(key: tuple) -> dict:
+    """`cruise_points` keywords from a key (the airplane loaded, the engine looked up)."""
+    kwargs = dict(key)
+    aircraft = _load_aircraft(*kwargs["aircraft"])
+    kwargs["aircraft"] = aircraft
+    kwargs["engine"] = aircraft.engine(kwargs["engine"])
+    return kwargs
+
+
+_BOTH = np.array([True, False])[:, None]  # row 0: with wave drag, row 1: without
+
+
+def _points(kwargs: dict, ci: np.ndarray):
+    """Every operating point, with (row 0) and without (row 1) wave drag, per cost index."""
+    return cruise_points(cost_index=ci, wave_drag=_BOTH, **kwargs)
+
+
+def _law_mrc(kwargs: dict, law: str) -> dict:
+    """MRC Mach and range with and without wave drag under fuel law `law` (Table 4): only the
+    MRC root and these two fields (as `pipelines.sweep` does), a third of `cruise_points`."""
+    model = build_model(conditions(**(kwargs | {"fuel_law": law, "wave_drag": _BOTH[:, 0]})))
+    root = solve_speeds(model, lrc=False)["mrc"]
+    return evaluate_at_mach(model, root.mach, root, fields=("mach", "range_nm"))
+
+
+def _curve(kwargs: dict, mach_grid: tuple) -> dict:
+    """The point fields along the Mach grid, with (row 0) and without (row 1) wave drag."""
+    return mach_curve(mach=np.array(mach_grid), wave_drag=_BOTH, **kwargs)
+
+
+@functools.lru_cache(maxsize=64)
+def _solve_points(key: tuple, ci: tuple):
+    return _points(_solver_kwargs(key), np.array(ci))
+
+
+@functools.lru_cache(maxsize=256)
+def _solve_law_mrc(key: tuple, law: str) -> dict:
+    return _law_mrc(_solver_kwargs(key), law)
+
+
+@functools.lru_cache(maxsize=64)
+def _solve_curve(key: tuple, mach_grid: tuple) -> dict:
+    return _curve(_solver_kwargs(key), mach_grid)
+
+
+def _cache_key(kwargs: dict) -> tuple[tuple, bool]:
+    """The solver inputs as a key, and whether it is hashable (array inputs are not)."""
+    key = tuple(sorted((k, _aircraft_key(v) if k == "aircraft" else v) for k, v in kwargs.items()))
+    try:
+        hash(key)
+    except TypeError:
+        return key, False
+    return key, True
 
 
 def compute_view(inputs: dict, mach_grid=MACH_GRID) -> CruiseView:
@@ -170,30 +253,41 @@ def compute_view(inputs: dict, mach_grid=MACH_GRID) -> CruiseView:
     wave_now = bool(wave_now)
     shown = dict(kwargs)
     aircraft = cached_aircraft(kwargs["aircraft"])
-    kwargs["aircraft"] = aircraft
-    kwargs["engine"] = aircraft.engine(kwargs["engine"])
+    aircraft.engine(kwargs["engine"])  # ValueError naming an unknown engine
     ci = np.concatenate([user_ci, CI_GRID])
-    both = np.array([True, False])[:, None]  # row 0: with wave drag, row 1: without
-    result = cruise_points(cost_index=ci, wave_drag=both, **kwargs)
+    grid = tuple(np.asarray(mach_grid, dtype=float).tolist())
+    key, cacheable = _cache_key(kwargs)
+    others = [law for law in FUEL_LAWS if law != kwargs["fuel_law"]]
+    with _one_solver_thread():
+        if cacheable:
+            result = _solve_points(key, tuple(ci.tolist()))
+            law_key = tuple(item for item in key if item[0] != "fuel_law")
+            law_mrc = {law: _solve_law_mrc(law_key, law) for law in others}
+            fields = _solve_curve(key, grid)
+        else:
+            solver = _solver_kwargs(key)
+            result = _points(solver, ci)
+            law_mrc = {law: _law_mrc(solver, law) for law in others}
+            fields = _curve(solver, grid)
     now = 0 if wave_now else 1
-    keys, labels, rows, deltas = [], [], [], []
+    rows, deltas = [], []
     order = [("mrc", None), ("lrc", None)]
     order += [("econ", j) for j in range(user_ci.size)]
     order += [("md", None), ("max_level", None)]
     for point, j in order:
         col = 0 if j is None else j
-        fields = result.points[point]
-        key = point if j is None else f"econ_{user_ci[j]:g}"
+        point_fields = result.points[point]
+        key_ = point if j is None else f"econ_{user_ci[j]:g}"
         label = POINT_LABELS[point] + ("" if j is None else f" CI {user_ci[j]:g}")
-        current = _row(fields, (now, col))
-        with_w, without = _row(fields, (0, col)), _row(fields, (1, col))
+        with_w, without = _row(point_fields, (0, col)), _row(point_fields, (1, col))
+        current = without if now else with_w
         rows.append(
-            {"point_id": key, "point": label, "cost_index": None if j is None else user_ci[j]}
+            {"point_id": key_, "point": label, "cost_index": None if j is None else user_ci[j]}
             | current
         )
         deltas.append(
             {
-                "point_id": key,
+                "point_id": key_,
                 "point": label,
                 "mach_with": with_w["mach"],
                 "mach_without": without["mach"],
@@ -206,27 +300,21 @@ def compute_view(inputs: dict, mach_grid=MACH_GRID) -> CruiseView:
                 "sar_delta_pct": _pct(with_w["sar_nm_per_1000lb"], without["sar_nm_per_1000lb"]),
             }
         )
-        keys.append(key)
-        labels.append(label)
     table = pl.DataFrame(rows, infer_schema_length=None)
     delta = pl.DataFrame(deltas, infer_schema_length=None)
 
     econ = result.points["econ"]
     n = user_ci.size
-    econ_curve = pl.concat(
-        [
-            pl.DataFrame(
-                {
-                    "cost_index": CI_GRID,
-                    "model": model,
-                    "mach": np.asarray(econ["mach"])[w, n:],
-                    "tas_kt": np.asarray(econ["tas_kt"])[w, n:],
-                    "range_nm": np.asarray(econ["range_nm"])[w, n:],
-                    "fuel_flow_lb_per_h": np.asarray(econ["fuel_flow_lb_per_h"])[w, n:],
-                }
-            )
-            for w, model in ((0, "with wave drag"), (1, "without wave drag"))
-        ]
+    models = np.repeat(MODEL_DOMAIN, CI_GRID.size)
+    econ_curve = pl.DataFrame(
+        {
+            "cost_index": np.tile(CI_GRID, 2),
+            "model": models,
+            **{
+                name: np.ravel(np.asarray(econ[name])[:, n:])
+                for name in ("mach", "tas_kt", "range_nm", "fuel_flow_lb_per_h")
+            },
+        }
     )
 
     law_rows = []
@@ -234,9 +322,7 @@ def compute_view(inputs: dict, mach_grid=MACH_GRID) -> CruiseView:
         if law == kwargs["fuel_law"]:
             mrc = {k: np.asarray(v)[:, 0] for k, v in result.points["mrc"].items()}
         else:
-            mrc = cruise_points(
-                points=("mrc",), wave_drag=both[:, 0], **(kwargs | {"fuel_law": law})
-            ).points["mrc"]
+            mrc = law_mrc[law]
         mw, mo_ = float(mrc["mach"][0]), float(mrc["mach"][1])
         rw, ro = float(mrc["range_nm"][0]), float(mrc["range_nm"][1])
         law_rows.append(
@@ -253,13 +339,12 @@ def compute_view(inputs: dict, mach_grid=MACH_GRID) -> CruiseView:
         )
     fuel_laws = pl.DataFrame(law_rows)
 
-    curves = []
-    for wave, model in ((True, "with wave drag"), (False, "without wave drag")):
-        fields = mach_curve(mach=mach_grid, wave_drag=wave, **kwargs)
-        frame = {k: np.asarray(v, dtype=float) for k, v in fields.items() if k not in FLAG_COLUMNS}
-        frame.pop("iterations", None)
-        curves.append(pl.DataFrame(frame).with_columns(model=pl.lit(model)))
-    curve = pl.concat(curves)
+    frame = {
+        k: np.ravel(np.asarray(v, dtype=float))
+        for k, v in fields.items()
+        if k not in FLAG_COLUMNS and k != "iterations"
+    }
+    curve = pl.DataFrame({**frame, "model": np.repeat(MODEL_DOMAIN, len(grid))})
 
     cond = result.conditions
     description = (
@@ -426,196 +511,28 @@ TABLE_CSS = """
 
 # -------------------------------------------------------------------------------------- charts
 #
-# Altair builds and validates its Python object tree slowly (~50 ms a layered chart), too slow
-# for the explorer's 100 ms budget. So each chart's *structure* is built once with named data
-# sources and cached as a Vega-Lite dict; an update only swaps in the `datasets` (a few ms).
+# The cruise charts are plain Vega-Lite dicts (altair's object tree costs ~50 ms a layered
+# chart, half the explorer's 100 ms budget): their structure — marks, encodings, tooltips, the
+# click selection — is built once; an update only fills in the named `datasets`, straight from
+# the view's numpy columns (no polars round trips). The 200-point Mach curve goes as one row per
+# wave-drag model holding its columns as arrays (no key repeated per point), flattened in the
+# browser, and the drag and thrust charts derive their long form from it there (`filter`,
+# `fold`). `explorer_spec` puts the five charts in one spec, so the explorer sends each dataset
+# once and the selection spans the SAR and range charts.
 
 MODEL_DOMAIN = ["with wave drag", "without wave drag"]
 MODEL_COLORS = {"domain": MODEL_DOMAIN, "range": ["#1f77b4", "#9e9e9e"]}
 MACH_AXIS = {"domain": [0.5, 0.95]}
 SELECTION = "pick"  # click an operating point (MRC, LRC, ECON…) to highlight its table row
+DRAG_COMPONENTS = ("parasitic", "induced", "wave")
+FORCES = {"thrust_available_lb": "thrust available (MCT)", "drag_lb": "drag"}
+CHART_SIZE = {"width": 430, "height": 260}
 
-
-def _records(df: pl.DataFrame) -> list[dict]:
-    """JSON-safe chart rows (NaN → null, so the browser's JSON parser accepts them), floats to
-    7 significant digits: far beyond what a chart or tooltip shows, and half the bytes to send."""
-    floats = [c for c, t in df.schema.items() if t.is_float()]
-    return df.with_columns(pl.col(floats).fill_nan(None).round_sig_figs(7)).to_dicts()
-
-
-def _named(name: str):
-    return alt.Chart(alt.Data(name=name))
-
-
-def _mmo_layer():
-    return (
-        _named("mmo")
-        .mark_rule(color="#d62728", strokeDash=[5, 3])
-        .encode(x="mach:Q", tooltip=[alt.Tooltip("label:N", title="limit")])
-    )
-
-
-def _point_tooltips():
-    return [
-        alt.Tooltip("point:N"),
-        alt.Tooltip("mach:Q", format=".4f"),
-        alt.Tooltip("tas_kt:Q", title="TAS kt", format=".1f"),
-        alt.Tooltip("sar_nm_per_1000lb:Q", title="SAR nm/1000 lb", format=".2f"),
-        alt.Tooltip("range_nm:Q", title="range nm", format=",.0f"),
-        alt.Tooltip("fuel_flow_lb_per_h:Q", title="fuel flow lb/h", format=",.0f"),
-        alt.Tooltip("thrust_margin_lb:Q", title="thrust margin lb", format=",.0f"),
-    ]
-
-
-@functools.cache
-def _template_vs_mach(field: str, title: str) -> dict:
-    selection = alt.selection_point(
-        name=SELECTION, fields=["point_id"], on="click", clear="dblclick"
-    )
-    lines = (
-        _named("curve")
-        .mark_line()
-        .encode(
-            x=alt.X("mach:Q", title="Mach", scale=alt.Scale(**MACH_AXIS)),
-            y=alt.Y(f"{field}:Q", title=title, scale=alt.Scale(zero=False)),
-            color=alt.Color("model:N", scale=alt.Scale(**MODEL_COLORS), title=None),
-            strokeDash=alt.StrokeDash("model:N", legend=None),
-            tooltip=[
-                alt.Tooltip("model:N"),
-                alt.Tooltip("mach:Q", format=".4f"),
-                alt.Tooltip("sar_nm_per_1000lb:Q", title="SAR nm/1000 lb", format=".2f"),
-                alt.Tooltip("range_nm:Q", title="range nm", format=",.0f"),
-                alt.Tooltip("cd_wave:Q", title="C_Dw", format=".5f"),
-            ],
-        )
-    )
-    marks = _named("markers").encode(x="mach:Q", y=f"{field}:Q", tooltip=_point_tooltips())
-    dots = (
-        marks.mark_point(filled=True, color="black", cursor="pointer")
-        .encode(
-            opacity=alt.condition(selection, alt.value(1.0), alt.value(0.4)),
-            size=alt.condition(selection, alt.value(150), alt.value(70)),
-        )
-        .add_params(selection)
-    )
-    labels = marks.mark_text(align="left", dx=6, dy=-8, fontSize=11).encode(text="point:N")
-    chart = (lines + _mmo_layer() + dots + labels).properties(
-        title=f"{title} against Mach (click a point)", width=430, height=260
-    )
-    return chart.to_dict(validate=False)
-
-
-@functools.cache
-def _template_drag(model: str) -> dict:
-    order = ["parasitic", "induced", "wave"]
-    area = (
-        _named("drag")
-        .mark_area(opacity=0.85)
-        .encode(
-            x=alt.X("mach:Q", title="Mach", scale=alt.Scale(**MACH_AXIS)),
-            y=alt.Y("counts:Q", stack="zero", title="drag counts (C_D × 10⁴)"),
-            color=alt.Color(
-                "component:N",
-                sort=order,
-                scale=alt.Scale(domain=order, range=["#8c9eff", "#80cbc4", "#ef5350"]),
-                title="drag",
-            ),
-            order=alt.Order("rank:Q"),
-            tooltip=[
-                alt.Tooltip("mach:Q", format=".4f"),
-                alt.Tooltip("component:N"),
-                alt.Tooltip("counts:Q", format=".1f"),
-                alt.Tooltip("total:Q", title="total counts", format=".1f"),
-            ],
-        )
-    )
-    chart = (area + _mmo_layer()).properties(
-        title=f"Drag breakdown against Mach ({model})", width=430, height=260
-    )
-    return chart.to_dict(validate=False)
-
-
-@functools.cache
-def _template_thrust(model: str) -> dict:
-    lines = (
-        _named("forces")
-        .mark_line()
-        .encode(
-            x=alt.X("mach:Q", title="Mach", scale=alt.Scale(**MACH_AXIS)),
-            y=alt.Y("lb:Q", title="lb", scale=alt.Scale(zero=False)),
-            color=alt.Color("force:N", title=None),
-            tooltip=[
-                alt.Tooltip("force:N"),
-                alt.Tooltip("mach:Q", format=".4f"),
-                alt.Tooltip("lb:Q", format=",.0f"),
-            ],
-        )
-    )
-    top = (
-        _named("top")
-        .mark_point(filled=True, size=90, color="black")
-        .encode(
-            x="mach:Q",
-            y="drag_lb:Q",
-            tooltip=[
-                alt.Tooltip("point:N"),
-                alt.Tooltip("mach:Q", format=".4f"),
-                alt.Tooltip("drag_lb:Q", title="drag lb", format=",.0f"),
-            ],
-        )
-    )
-    chart = (lines + _mmo_layer() + top).properties(
-        title=f"Thrust available (MCT) and drag ({model})", width=430, height=260
-    )
-    return chart.to_dict(validate=False)
-
-
-@functools.cache
-def _template_econ() -> dict:
-    lines = (
-        _named("econ_curve")
-        .mark_line()
-        .encode(
-            x=alt.X("cost_index:Q", title="cost index (100 lb/h)"),
-            y=alt.Y("mach:Q", title="M_ECON", scale=alt.Scale(zero=False)),
-            color=alt.Color("model:N", scale=alt.Scale(**MODEL_COLORS), title=None),
-            strokeDash=alt.StrokeDash("model:N", legend=None),
-            tooltip=[
-                alt.Tooltip("model:N"),
-                alt.Tooltip("cost_index:Q", format=".0f"),
-                alt.Tooltip("mach:Q", format=".4f"),
-                alt.Tooltip("range_nm:Q", title="range nm", format=",.0f"),
-            ],
-        )
-    )
-    dots = (
-        _named("econ_points")
-        .mark_point(filled=True, size=80, color="black")
-        .encode(
-            x="cost_index:Q",
-            y="mach:Q",
-            tooltip=[
-                alt.Tooltip("point:N"),
-                alt.Tooltip("mach:Q", format=".4f"),
-                alt.Tooltip("range_nm:Q", title="range nm", format=",.0f"),
-            ],
-        )
-    )
-    chart = (lines + dots).properties(title="M_ECON against cost index", width=430, height=260)
-    return chart.to_dict(validate=False)
-
-
-def _spec(template: dict, **datasets) -> dict:
-    return {**template, "datasets": {k: _records(v) for k, v in datasets.items()}}
-
-
-def _current_model(view: CruiseView) -> str:
-    return MODEL_DOMAIN[0] if view.inputs["wave_drag"] else MODEL_DOMAIN[1]
-
-
-def markers(view: CruiseView) -> pl.DataFrame:
-    """The converged operating points drawn (and selectable) on the SAR and range charts."""
-    return view.table.filter(pl.col("converged")).select(
+# name → columns of the chart datasets (text columns first; the rest are numbers)
+DATASETS = {
+    "curve": ("model", "mach", "sar_nm_per_1000lb", "range_nm", "cd_wave"),  # both models
+    "current": ("mach", "parasitic", "induced", "wave", "total", *FORCES),  # the shown model
+    "markers": (
         "point_id",
         "point",
         "mach",
@@ -625,82 +542,390 @@ def markers(view: CruiseView) -> pl.DataFrame:
         "fuel_flow_lb_per_h",
         "drag_lb",
         "thrust_margin_lb",
+    ),
+    "mmo": ("label", "mach"),
+    "top": ("point", "mach", "drag_lb"),
+    "econ_curve": ("model", "cost_index", "mach", "tas_kt", "range_nm", "fuel_flow_lb_per_h"),
+    "econ_points": ("point", "cost_index", "mach", "range_nm"),
+}
+_ARRAYS = {"curve", "current", "econ_curve"}  # rows (one per model) holding arrays
+
+
+def _source(name: str, then: tuple = ()) -> dict:
+    """A layer's `data` and `transform`: an array dataset is flattened to one row per Mach (or
+    cost index) in the browser, then `then` applies."""
+    steps = [{"flatten": [c for c in DATASETS[name] if c != "model"]}] if name in _ARRAYS else []
+    layer = {"data": {"name": name}}
+    if steps or then:
+        layer["transform"] = [*steps, *then]
+    return layer
+
+
+def _numbers(values) -> list:
+    """JSON-ready numbers (nested lists for a 2-d array) to 7 significant digits (far beyond
+    what a chart or tooltip shows, half the bytes of full precision); NaN, ±inf become null."""
+    x = np.asarray(values, dtype=float)
+    finite = np.isfinite(x)
+    exponent = np.zeros(x.shape)
+    nonzero = finite & (x != 0.0)
+    exponent[nonzero] = np.floor(np.log10(np.abs(x[nonzero]))) - 6.0
+    # k·10^e with k a 7-digit integer: dividing by (or multiplying with) an exact power of ten
+    # gives the double nearest that decimal, so JSON shows those (at most 7) digits.
+    scale = 10.0 ** np.abs(exponent)
+    with np.errstate(invalid="ignore"):
+        rounded = np.where(exponent < 0.0, np.round(x * scale) / scale, np.round(x / scale) * scale)
+    if finite.all():
+        return rounded.tolist()
+    out = rounded.astype(object)
+    out[~finite] = None
+    return out.tolist()
+
+
+def _rows(columns: dict) -> list[dict]:
+    """Row objects from equally long columns (name → list of text, or array of numbers)."""
+    numeric = [name for name, v in columns.items() if not isinstance(v, list)]
+    numbers = dict(zip(numeric, _numbers([columns[n] for n in numeric]), strict=True))
+    cells = [numbers.get(name, columns[name]) for name in columns]
+    return [dict(zip(columns, row, strict=True)) for row in zip(*cells, strict=True)]
+
+
+def _by_model(df: pl.DataFrame, columns: dict) -> list[dict]:
+    """One row per wave-drag model of `df` holding its columns (name → array) as arrays."""
+    models = df.get_column("model").to_numpy()
+    out = []
+    for model in MODEL_DOMAIN:
+        chosen = models == model
+        numbers = _numbers([v[chosen] for v in columns.values()])
+        out.append({"model": model, **dict(zip(columns, numbers, strict=True))})
+    return out
+
+
+def _col(df: pl.DataFrame, name: str) -> np.ndarray:
+    return df.get_column(name).to_numpy()
+
+
+def _tip(field: str, title: str | None = None, fmt: str | None = None, kind="quantitative"):
+    tip = {"field": field, "type": kind}
+    if title:
+        tip["title"] = title
+    if fmt:
+        tip["format"] = fmt
+    return tip
+
+
+def _q(field: str, **extra) -> dict:
+    return {"field": field, "type": "quantitative", **extra}
+
+
+def _n(field: str, **extra) -> dict:
+    return {"field": field, "type": "nominal", **extra}
+
+
+_MACH_X = _q("mach", title="Mach", scale=dict(MACH_AXIS))
+_POINT_TIPS = [
+    _tip("point", kind="nominal"),
+    _tip("mach", fmt=".4f"),
+    _tip("tas_kt", "TAS kt", ".1f"),
+    _tip("sar_nm_per_1000lb", "SAR nm/1000 lb", ".2f"),
+    _tip("range_nm", "range nm", ",.0f"),
+    _tip("fuel_flow_lb_per_h", "fuel flow lb/h", ",.0f"),
+    _tip("thrust_margin_lb", "thrust margin lb", ",.0f"),
+]
+_MMO_LAYER = {
+    **_source("mmo"),
+    "mark": {"type": "rule", "color": "#d62728", "strokeDash": [5, 3]},
+    "encoding": {"x": _q("mach"), "tooltip": [_tip("label", "limit", kind="nominal")]},
+}
+
+
+def _selection(views: list[str]) -> dict:
+    return {
+        "name": SELECTION,
+        "select": {"type": "point", "fields": ["point_id"], "on": "click", "clear": "dblclick"},
+        "views": views,
+    }
+
+
+def _chart_vs_mach(name: str, field: str, title: str) -> dict:
+    """SAR or range against Mach, both models, with the clickable operating points."""
+    y = _q(field, title=title, scale={"zero": False})
+    dots = {
+        "name": f"{name}_points",  # the view the selection listens to
+        **_source("markers"),
+        "mark": {"type": "point", "filled": True, "color": "black", "cursor": "pointer"},
+        "encoding": {
+            "x": _q("mach"),
+            "y": _q(field),
+            "tooltip": _POINT_TIPS,
+            "opacity": {"condition": {"param": SELECTION, "value": 1.0}, "value": 0.4},
+            "size": {"condition": {"param": SELECTION, "value": 150}, "value": 70},
+        },
+    }
+    labels = {
+        **_source("markers"),
+        "mark": {"type": "text", "align": "left", "dx": 6, "dy": -8, "fontSize": 11},
+        "encoding": {"x": _q("mach"), "y": _q(field), "text": _n("point"), "tooltip": _POINT_TIPS},
+    }
+    lines = {
+        **_source("curve"),
+        "mark": {"type": "line"},
+        "encoding": {
+            "x": _MACH_X,
+            "y": y,
+            "color": _n("model", scale=dict(MODEL_COLORS), title=None),
+            "strokeDash": _n("model", legend=None),
+            "tooltip": [
+                _tip("model", kind="nominal"),
+                _tip("mach", fmt=".4f"),
+                _tip("sar_nm_per_1000lb", "SAR nm/1000 lb", ".2f"),
+                _tip("range_nm", "range nm", ",.0f"),
+                _tip("cd_wave", "C_Dw", ".5f"),
+            ],
+        },
+    }
+    return {
+        "title": f"{title} against Mach (click a point)",
+        **CHART_SIZE,
+        "layer": [lines, _MMO_LAYER, dots, labels],
+    }
+
+
+def _chart_drag(model: str) -> dict:
+    order = list(DRAG_COMPONENTS)
+    area = {
+        **_source(
+            "current",
+            then=(
+                {"fold": order, "as": ["component", "counts"]},
+                {"calculate": f"indexof({json.dumps(order)}, datum.component)", "as": "rank"},
+            ),
+        ),
+        "mark": {"type": "area", "opacity": 0.85},
+        "encoding": {
+            "x": _MACH_X,
+            "y": _q("counts", stack="zero", title="drag counts (C_D × 10⁴)"),
+            "color": _n(
+                "component",
+                sort=order,
+                scale={"domain": order, "range": ["#8c9eff", "#80cbc4", "#ef5350"]},
+                title="drag",
+            ),
+            "order": _q("rank"),
+            "tooltip": [
+                _tip("mach", fmt=".4f"),
+                _tip("component", kind="nominal"),
+                _tip("counts", fmt=".1f"),
+                _tip("total", "total counts", ".1f"),
+            ],
+        },
+    }
+    return {
+        "title": f"Drag breakdown against Mach ({model})",
+        **CHART_SIZE,
+        "layer": [area, _MMO_LAYER],
+    }
+
+
+def _chart_thrust(model: str) -> dict:
+    label = " : ".join(
+        f"datum.force == {json.dumps(k)} ? {json.dumps(v)}" for k, v in FORCES.items()
     )
+    lines = {
+        **_source(
+            "current",
+            then=(
+                {"fold": list(FORCES), "as": ["force", "lb"]},
+                {"calculate": label + " : datum.force", "as": "force"},
+            ),
+        ),
+        "mark": {"type": "line"},
+        "encoding": {
+            "x": _MACH_X,
+            "y": _q("lb", title="lb", scale={"zero": False}),
+            "color": _n("force", title=None),
+            "tooltip": [
+                _tip("force", kind="nominal"),
+                _tip("mach", fmt=".4f"),
+                _tip("lb", fmt=",.0f"),
+            ],
+        },
+    }
+    top = {
+        **_source("top"),
+        "mark": {"type": "point", "filled": True, "size": 90, "color": "black"},
+        "encoding": {
+            "x": _q("mach"),
+            "y": _q("drag_lb"),
+            "tooltip": [
+                _tip("point", kind="nominal"),
+                _tip("mach", fmt=".4f"),
+                _tip("drag_lb", "drag lb", ",.0f"),
+            ],
+        },
+    }
+    return {
+        "title": f"Thrust available (MCT) and drag ({model})",
+        **CHART_SIZE,
+        "layer": [lines, _MMO_LAYER, top],
+    }
 
 
-def _mmo(view: CruiseView) -> pl.DataFrame:
-    return pl.DataFrame({"mach": [view.mmo], "label": [f"M_MO {view.mmo:g}"]})
+def _chart_econ() -> dict:
+    lines = {
+        **_source("econ_curve"),
+        "mark": {"type": "line"},
+        "encoding": {
+            "x": _q("cost_index", title="cost index (100 lb/h)"),
+            "y": _q("mach", title="M_ECON", scale={"zero": False}),
+            "color": _n("model", scale=dict(MODEL_COLORS), title=None),
+            "strokeDash": _n("model", legend=None),
+            "tooltip": [
+                _tip("model", kind="nominal"),
+                _tip("cost_index", fmt=".0f"),
+                _tip("mach", fmt=".4f"),
+                _tip("range_nm", "range nm", ",.0f"),
+            ],
+        },
+    }
+    dots = {
+        **_source("econ_points"),
+        "mark": {"type": "point", "filled": True, "size": 80, "color": "black"},
+        "encoding": {
+            "x": _q("cost_index"),
+            "y": _q("mach"),
+            "tooltip": [
+                _tip("point", kind="nominal"),
+                _tip("mach", fmt=".4f"),
+                _tip("range_nm", "range nm", ",.0f"),
+            ],
+        },
+    }
+    return {"title": "M_ECON against cost index", **CHART_SIZE, "layer": [lines, dots]}
+
+
+@functools.cache
+def _charts(model: str) -> dict[str, dict]:
+    """The five chart structures (no data) for the current wave-drag model."""
+    return {
+        "sar": _chart_vs_mach("sar", "sar_nm_per_1000lb", "SAR nm/1000 lb"),
+        "range": _chart_vs_mach("range", "range_nm", "range nm"),
+        "drag": _chart_drag(model),
+        "thrust": _chart_thrust(model),
+        "econ": _chart_econ(),
+    }
+
+
+CHART_DATASETS = {
+    "sar": ("curve", "markers", "mmo"),
+    "range": ("curve", "markers", "mmo"),
+    "drag": ("current", "mmo"),
+    "thrust": ("current", "top", "mmo"),
+    "econ": ("econ_curve", "econ_points"),
+}
+_INDEPENDENT = {"scale": {"color": "independent", "strokeDash": "independent"}}
+
+
+def _current_model(view: CruiseView) -> str:
+    return MODEL_DOMAIN[0] if view.inputs["wave_drag"] else MODEL_DOMAIN[1]
+
+
+def markers(view: CruiseView) -> pl.DataFrame:
+    """The converged operating points drawn (and selectable) on the SAR and range charts."""
+    return view.table.filter(pl.col("converged")).select(DATASETS["markers"])
+
+
+def chart_datasets(view: CruiseView, names=tuple(DATASETS)) -> dict[str, list[dict]]:
+    """The charts' named datasets for one view, straight from its numpy columns."""
+    curve, table = view.curve, view.table
+    out = {}
+    if "curve" in names:
+        out["curve"] = _by_model(curve, {c: _col(curve, c) for c in DATASETS["curve"][1:]})
+    if "current" in names:
+        now = _col(curve, "model") == _current_model(view)
+        columns = [_col(curve, "mach")]
+        columns += [_col(curve, f"cd_{part}") * 1e4 for part in DRAG_COMPONENTS]
+        columns += [_col(curve, "cd") * 1e4, *(_col(curve, force) for force in FORCES)]
+        numbers = _numbers([c[now] for c in columns])
+        out["current"] = [dict(zip(DATASETS["current"], numbers, strict=True))]
+    shown = np.flatnonzero(_col(table, "converged")).tolist()
+    ids = table.get_column("point_id").to_list()
+
+    def rows(name, which):
+        return _rows({c: _pick(table, c, which) for c in DATASETS[name]})
+
+    if "markers" in names:
+        out["markers"] = rows("markers", shown)
+    if "mmo" in names:
+        out["mmo"] = _rows({"label": [f"M_MO {view.mmo:g}"], "mach": np.array([view.mmo])})
+    if "top" in names:
+        out["top"] = rows("top", [i for i in shown if ids[i] == "max_level"])
+    if "econ_curve" in names:
+        econ = view.econ_curve
+        out["econ_curve"] = _by_model(econ, {c: _col(econ, c) for c in DATASETS["econ_curve"][1:]})
+    if "econ_points" in names:
+        ci = table.get_column("cost_index").to_list()
+        out["econ_points"] = rows("econ_points", [i for i in shown if ci[i] is not None])
+    return out
+
+
+def _pick(table: pl.DataFrame, column: str, rows: list[int]):
+    if column in ("point_id", "point", "label"):
+        values = table.get_column(column).to_list()
+        return [values[i] for i in rows]
+    return _col(table, column).astype(float)[rows]
+
+
+def _single(name: str, chart: dict, datasets: dict[str, str]) -> dict:
+    spec = {"$schema": alt.SCHEMA_URL, **chart}
+    if name in ("sar", "range"):
+        spec["params"] = [_selection([f"{name}_points"])]
+    spec["datasets"] = {k: datasets[k] for k in CHART_DATASETS[name]}
+    return spec
 
 
 def sar_spec(view: CruiseView) -> dict:
-    curve = view.curve.select("mach", "model", "sar_nm_per_1000lb", "range_nm", "cd_wave")
-    template = _template_vs_mach("sar_nm_per_1000lb", "SAR nm/1000 lb")
-    return _spec(template, curve=curve, markers=markers(view), mmo=_mmo(view))
+    return _single("sar", _charts(_current_model(view))["sar"], chart_datasets(view))
 
 
 def range_spec(view: CruiseView) -> dict:
-    curve = view.curve.select("mach", "model", "sar_nm_per_1000lb", "range_nm", "cd_wave")
-    template = _template_vs_mach("range_nm", "range nm")
-    return _spec(template, curve=curve, markers=markers(view), mmo=_mmo(view))
+    return _single("range", _charts(_current_model(view))["range"], chart_datasets(view))
 
 
 def drag_spec(view: CruiseView) -> dict:
-    model = _current_model(view)
-    frame = view.curve.filter(pl.col("model") == model)
-    parts = (("cd_parasitic", "parasitic"), ("cd_induced", "induced"), ("cd_wave", "wave"))
-    drag = pl.concat(
-        [
-            frame.select(
-                "mach",
-                pl.lit(label).alias("component"),
-                pl.lit(rank).alias("rank"),
-                (pl.col(col) * 1e4).alias("counts"),
-                (pl.col("cd") * 1e4).alias("total"),
-            )
-            for rank, (col, label) in enumerate(parts)
-        ]
-    )
-    return _spec(_template_drag(model), drag=drag, mmo=_mmo(view))
+    return _single("drag", _charts(_current_model(view))["drag"], chart_datasets(view))
 
 
 def thrust_spec(view: CruiseView) -> dict:
-    model = _current_model(view)
-    frame = view.curve.filter(pl.col("model") == model)
-    forces = pl.concat(
-        [
-            frame.select("mach", pl.lit(label).alias("force"), pl.col(col).alias("lb"))
-            for col, label in (
-                ("thrust_available_lb", "thrust available (MCT)"),
-                ("drag_lb", "drag"),
-            )
-        ]
-    )
-    top = view.table.filter((pl.col("point_id") == "max_level") & pl.col("converged"))
-    return _spec(
-        _template_thrust(model),
-        forces=forces,
-        top=top.select("point", "mach", "drag_lb"),
-        mmo=_mmo(view),
-    )
+    return _single("thrust", _charts(_current_model(view))["thrust"], chart_datasets(view))
 
 
 def econ_spec(view: CruiseView) -> dict:
-    chosen = view.table.filter(pl.col("cost_index").is_not_null() & pl.col("converged"))
-    return _spec(
-        _template_econ(),
-        econ_curve=view.econ_curve,
-        econ_points=chosen.select("point", "cost_index", "mach", "range_nm"),
-    )
+    return _single("econ", _charts(_current_model(view))["econ"], chart_datasets(view))
 
 
 def cruise_specs(view: CruiseView) -> dict[str, dict]:
-    """The explorer's five charts as Vega-Lite dicts (name → spec)."""
+    """The five charts as separate Vega-Lite dicts (name → spec), e.g. for `mrc report`."""
+    datasets = chart_datasets(view)
+    charts = _charts(_current_model(view))
+    return {name: _single(name, chart, datasets) for name, chart in charts.items()}
+
+
+def explorer_spec(view: CruiseView) -> dict:
+    """The five charts in one Vega-Lite spec (two per row) sharing its datasets: the explorer
+    sends the Mach curve once, and a click on an operating point in either the SAR or the
+    range chart selects it (`point_id`) in both."""
+    charts = _charts(_current_model(view))
     return {
-        "sar": sar_spec(view),
-        "range": range_spec(view),
-        "drag": drag_spec(view),
-        "thrust": thrust_spec(view),
-        "econ": econ_spec(view),
+        "$schema": alt.SCHEMA_URL,
+        "datasets": chart_datasets(view),
+        "params": [_selection(["sar_points", "range_points"])],
+        "vconcat": [
+            {"hconcat": [charts["sar"], charts["range"]], "resolve": _INDEPENDENT},
+            {"hconcat": [charts["drag"], charts["thrust"]], "resolve": _INDEPENDENT},
+            charts["econ"],
+        ],
+        "resolve": _INDEPENDENT,
+        "spacing": 24,
     }
 
 

@@ -2,7 +2,9 @@
 
 import json
 import os
+import re
 import socket
+import statistics
 import subprocess
 import sys
 import time
@@ -144,7 +146,56 @@ def test_explorer_follows_weight_and_fuel_law(browser, explorer_url):
     page.screenshot(path=str(SHOTS / "explorer.png"), full_page=True)
     if os.environ.get("MRC_UPDATE_README_SHOT"):
         page.screenshot(path=str(ROOT / "data" / "explorer.png"), full_page=True)
+
+    # A selection in the charts (what a click on the LRC point sends) marks its table rows.
+    lrc_row = page.locator('table#points tr[data-point="lrc"]')
+    assert row_background(lrc_row) != SELECTED_BACKGROUND
+    page.locator("marimo-vega").first.evaluate(
+        "(el, value) => el.dispatchEvent(new CustomEvent('marimo-value-input',"
+        " {bubbles: true, composed: true, detail: {value, element: el}}))",
+        {"pick": {"point_id": ["lrc"]}},
+    )
+    page.get_by_text("Selected point(s)").wait_for(timeout=30_000)
+    assert row_background(lrc_row) == SELECTED_BACKGROUND
+    assert row_background(page.locator('table#points tr[data-point="mrc"]')) != (
+        SELECTED_BACKGROUND
+    )
+
+    # Issue 4: every update (tables + charts) within 100 ms, as the status line reports it.
+    times = update_times(page, [360_000 + 5_000 * i for i in range(10)])
+    median = statistics.median(times)
+    print(f"status-line update times, ms: {times}; median {median:.1f}, max {max(times):.1f}")
+    assert median < 100.0, f"median update {median:.1f} ms (all: {times})"
     page.close()
+
+
+SELECTED_BACKGROUND = "rgb(255, 243, 191)"  # #fff3bf, the explorer's highlight
+
+
+def row_background(row) -> str:
+    return row.evaluate("r => getComputedStyle(r).backgroundColor")
+
+
+def update_times(page, weights) -> list[float]:
+    """Set each weight in turn; the status line's time (ms) of each update."""
+    weight = page.locator("input").and_(page.get_by_label("Weight (lb)"))
+    times = []
+    for value in weights:
+        before = mrc_mach_cell(page).first.get_attribute("data-value")
+        weight.fill(str(value))
+        weight.press("Enter")
+        page.wait_for_function(
+            "old => { const c = document.querySelector("
+            '\'table#points tr[data-point="mrc"] td[data-field="mach"]\');'
+            " return c && c.dataset.value !== old; }",
+            arg=before,
+            timeout=60_000,
+        )
+        status = page.locator("#status-line").inner_text()
+        match = re.search(r"Updated in ([0-9.]+) ms", status)
+        assert match, status
+        times.append(float(match.group(1)))
+    return times
 
 
 def test_report_renders_offline(browser, tmp_path):

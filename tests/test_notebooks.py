@@ -1,5 +1,6 @@
 """The marimo notebooks: importable logic, script mode, and `marimo check`."""
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -85,14 +86,37 @@ def test_update_budget_after_warm_up():
 
 
 def _update_ms(report, weight):
+    """What the explorer's update cell does: solve, tables, the charts' element."""
     import time
 
     start = time.perf_counter()
     view = report.compute_view({"weight_lb": weight})
-    specs = report.cruise_specs(view)
-    report.html_table(view.table, report.POINT_COLUMNS, "points")
-    assert len(specs) == 5
+    explorer.cruise_tables(view)
+    chart = explorer.vega_chart(report.explorer_spec(view))
+    assert len(chart.text) > 10_000
     return (time.perf_counter() - start) * 1000.0
+
+
+def test_explorer_spec_shares_one_curve():
+    from pipelines import report
+
+    view = report.compute_view({"cost_index": "0, 80"})
+    spec = report.explorer_spec(view)
+    json.dumps(spec, allow_nan=False)
+    assert set(spec["datasets"]) == set(report.DATASETS)
+    rows = spec["datasets"]["curve"]  # one row per wave-drag model, 200 Mach values each
+    assert [r["model"] for r in rows] == report.MODEL_DOMAIN
+    assert all(len(r["mach"]) == len(report.MACH_GRID) for r in rows)
+    assert spec["params"][0]["views"] == ["sar_points", "range_points"]
+    assert {m["point_id"] for m in spec["datasets"]["markers"]} <= set(view.table["point_id"])
+    assert len(spec["vconcat"]) == 3
+
+
+def test_selection_css_marks_the_picked_rows():
+    css = explorer.selection_css(["lrc", "econ_80"])
+    assert 'table#points tr[data-point="lrc"]' in css and "wave-delta" in css
+    assert css.endswith("{background:#fff3bf}")
+    assert explorer.selection_css([]) == ""
 
 
 def test_vega_chart_selection_value():
