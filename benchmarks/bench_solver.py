@@ -5,7 +5,8 @@ law d, wave drag on, Boeing cost index 0–200), one vectorised call per engine:
 
   (a) MRC alone by the kernel, (b) MRC + LRC + ECON by the kernel, (c) MRC by the numpy path
   (the reference), (d) the first 2,000 points by scipy.optimize.minimize_scalar (bounded) on
-  −SAR, then polished by brentq on dH/dM around scipy's optimum.
+  −SAR, then polished by brentq on dH/dM around scipy's optimum, (e) MRC + LRC + ECON for three
+  cost indices (the drawn one, half and twice it) in one `solve_mrc_lrc_econ_multi` call.
 
 `reference_points_per_s` in the JSON line is per-point scipy and `speedup` is kernel MRC
 points/s over it (the issue's "speedup ≥ 1,500× over per-point scipy"); the numpy-path rate is
@@ -26,7 +27,7 @@ import psutil
 from scipy.optimize import brentq, minimize_scalar
 
 from mrc_core.cruise import build_model, conditions, cost_ratio
-from mrc_core.kernel import fallback_mask, solve_mrc_lrc_econ
+from mrc_core.kernel import fallback_mask, solve_mrc_lrc_econ, solve_mrc_lrc_econ_multi
 from mrc_core.objective import Params, cost_jet, mrc_residual
 from mrc_core.solver import M_HI, solve_mrc
 
@@ -123,6 +124,12 @@ def main():
     def kernel_triple():
         return [solve_mrc_lrc_econ(m.params, m.cond.wave, r) for m, r in models]
 
+    def kernel_multi():
+        return [
+            solve_mrc_lrc_econ_multi(m.params, m.cond.wave, [r, 0.5 * r, 2.0 * r])
+            for m, r in models
+        ]
+
     def numpy_mrc():
         return [solve_mrc(m.params, m.cond.wave) for m, _ in models]
 
@@ -132,6 +139,7 @@ def main():
     _, traced_peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     rss_kernel = process.memory_info().rss - rss0
+    t_multi, _ = timed(kernel_multi)
     t_ref, reference = timed(numpy_mrc, repeats=1)
 
     for a, b in zip(mrc_only, triple, strict=True):
@@ -170,6 +178,7 @@ def main():
     print(f"(a) kernel MRC alone      : {mrc_rate / 1e6:8.3f} M points/s ({t_mrc:.3f} s)")
     print(f"(b) kernel MRC+LRC+ECON   : {triple_rate / 1e6:8.3f} M points/s ({t_triple:.3f} s)")
     print(f"(c) numpy MRC (reference) : {ref_rate / 1e6:8.3f} M points/s ({t_ref:.3f} s)")
+    print(f"(e) kernel MRC+LRC+3 ECON : {n / t_multi / 1e6:8.3f} M points/s ({t_multi:.3f} s)")
     print(f"    (a)/(c) kernel/numpy  : {mrc_rate / ref_rate:8.1f}x")
     print(f"    (a)/(d) kernel/scipy  : {mrc_rate / scipy_rate:8.1f}x (the JSON speedup)")
     print(f"    points left by the fast path to the robust path (triple): {robust_share:.3%}")
@@ -192,6 +201,7 @@ def main():
             {
                 "mrc_points_per_s": round(mrc_rate),
                 "triple_points_per_s": round(triple_rate),
+                "multi3_points_per_s": round(n / t_multi),
                 "reference_points_per_s": round(scipy_rate),
                 "speedup": round(mrc_rate / scipy_rate, 1),
                 "max_abs_dmach": d_polished,

@@ -6,19 +6,41 @@ Two paths, one answer:
   bracket: the wave-free MRC root first, then onset cubic and the wave-drag root) one point at a
   time in a `numba.prange` loop, calling the `register_jitable` objectives of `objective.py`:
   same roots, same `converged` flags, same iteration counts (`solve_mrc_lrc_econ_robust`).
-- The fast path (`solve_mrc_lrc_econ`) works on chunks of `_CHUNK` points in lockstep: a fixed
-  number of unguarded Newton steps, every step one vectorisable loop over the chunk. MRC uses
-  g = H'/φ = ψ·s + s' (same root, φ > 0; ψ = φ'/φ), free of pow for an integer Lock exponent;
-  the wave-drag root starts from a polynomial model (g linear about the wave-free root plus the
-  wave term with x linear there), so five steps suffice instead of about ten. LRC and ECON use
-  φ(M)/φ(M_MRC) by a vectorisable series and start from quadratic/linear models about MRC.
-  Each point is then checked against what the robust path would do: last step ≤ TOLERANCE,
-  root inside the robust path's bracket (for the wave root: above the onset or lo, below the
-  wave-free root or M_HI), the bracket ends' residual signs clear of rounding, and no unusual
-  case (Prandtl–Glauert, non-integer m, free root beyond M_HI without wave drag, CI lost in
-  rounding, ...). Points that fail are re-solved by the robust path, so the flags are numpy's
-  and the Mach agrees to ~1e-15. Fast-path iteration counts are the steps it needed (the first
-  step ≤ TOLERANCE, per stage), usually fewer than numpy's.
+- The fast path (`solve_mrc_lrc_econ`, `solve_mrc_lrc_econ_multi`) works on blocks of `_B`
+  points (a `prange` over blocks, the block's parameters and state in rows of one small
+  scratch array). Every Newton step is one pass over the block that evaluates the residual
+  and applies the update in the same vectorised loop (AVX2 on this machine; state updates are
+  blends, never conditional stores, which would become slow masked stores). A point whose step
+  is ≤ TOLERANCE is frozen there (as numpy stops it), so a point's result does not depend on
+  the other points of its block; a stage stops as soon as no point of the block is live, and
+  once at most 1/`_SPARSE` of the block is live, the passes step only those points (a
+  compacted index list), so a few slow points do not cost the whole block further passes.
+  Model solves (the wave-root start model, the ECON start model, the law (d) guess) are passes
+  too: done per point they form one long latency chain of divisions.
+  MRC uses g = H'/φ = ψ·s + s' (same root, φ > 0; ψ = φ'/φ), free of pow for an integer Lock
+  exponent and with one division per evaluation; the wave-drag root starts from a polynomial
+  model (g linear about the wave-free root plus the wave term with x linear there, its root
+  bracketed from above). LRC (Halley, with the second derivative the evaluation gives anyway)
+  and ECON (Newton) use φ(M)/φ(M_MRC) by a vectorisable series; LRC starts from the quadratic
+  model about MRC, ECON from a cubic model of H'/φ(M_MRC) through MRC and the last LRC
+  iterate (value and slope), solved for each cost ratio by a few model Newton passes. The
+  bracket-end values at M_HI are evaluated once per point and shared by LRC and every ECON.
+  Each point is then checked against what the robust path would do: converged (a step ≤
+  TOLERANCE), root inside the robust path's bracket (for the wave root: above the onset or lo,
+  below the wave-free root or M_HI), the bracket ends' residual signs clear of rounding, and no
+  unusual case (Prandtl–Glauert, non-integer m, free root beyond M_HI without wave drag, CI lost
+  in rounding, ...). Where the residual at M_HI clearly keeps the sign it has at MRC, the fast
+  path itself reports LRC or ECON as not converged (NaN, as the robust path's bracket check
+  would, with the MRC iterations). Points that fail a check are re-solved by the robust path:
+  everything where MRC failed (numpy's iteration counts then), LRC and every ECON from the fast
+  MRC where LRC failed, and only the failing ECON rows otherwise — so MRC never depends on what
+  else is solved, nor LRC and one cost ratio's ECON on the other cost ratios (which is why
+  `solve_mrc_lrc_econ_multi` gives bitwise the single calls' roots). The flags are numpy's and
+  the Mach agrees to ~1e-15 (LRC, whose residual is flat at the root: ~1e-14).
+  Fast-path iteration counts are its own: per stage, the passes until that point's step was
+  ≤ TOLERANCE (usually fewer than numpy's), summed as numpy sums them (LRC and ECON include
+  MRC's); where the robust path solved LRC/ECON from the fast MRC, its count is added to the
+  fast MRC count.
 
 Importing this module raises ImportError when numba is missing (`cruise.resolve_backend`
 falls back to the numpy path then).
@@ -193,72 +215,208 @@ def _params_at(f, law, i):
 
 
 @njit(error_model="numpy", nogil=True, cache=True)
-def _robust_point(fields, law, wave, ratio, i, what, mach, ok, iters, write_mrc):
-    """The robust scalar path (exactly `solver.py`) for point i, written to the outputs (the
-    MRC row only if `write_mrc`: else it keeps the fast path's verified MRC)."""
+def _robust_point(fields, law, wave, ratios, i, what, mach, ok, iters, redo_mrc, redo_lrc, econ):
+    """The robust scalar path (exactly `solver.py`) for point i, written to the outputs: MRC if
+    `redo_mrc` (else the outputs' MRC, the fast path's verified one, is the start of LRC and
+    ECON), LRC if `redo_lrc`, and ECON row r where `econ[r]` (a row of flags per cost ratio)."""
     p = _params_at(fields, law, i)
     w = _at(wave, i)
-    m0, ok0, it0 = _mrc_point(p, w)
-    if write_mrc:
+    if redo_mrc:
+        m0, ok0, it0 = _mrc_point(p, w)
         mach[0, i] = m0
         ok[0, i] = ok0
         iters[0, i] = it0
-    if what >= 1:
+    else:
+        m0, ok0, it0 = mach[0, i], ok[0, i], iters[0, i]
+    if what >= 1 and redo_lrc:
         m1, ok1, it1 = _lrc_point(p, w, m0, ok0, it0)
         mach[1, i] = m1
         ok[1, i] = ok1
         iters[1, i] = it1
     if what >= 2:
-        r = _at(ratio, i)
-        m2, ok2, it2 = _econ_point(p, w, r, m0, ok0, it0)
-        mach[2, i] = m2
-        ok[2, i] = ok2
-        iters[2, i] = it2
+        for r in range(ratios.shape[0]):
+            if econ[r]:
+                m2, ok2, it2 = _econ_point(p, w, _at(ratios[r], i), m0, ok0, it0)
+                mach[2 + r, i] = m2
+                ok[2 + r, i] = ok2
+                iters[2 + r, i] = it2
 
 
 @njit(parallel=True, **_JIT)
-def _kernel(fields, law, wave, ratio, size, what, mach, ok, iters):
-    """Robust path for every point. what: 0 = MRC, 1 = + LRC, 2 = + ECON. Outputs (3, size)."""
+def _kernel(fields, law, wave, ratios, size, what, mach, ok, iters):
+    """Robust path for every point. what: 0 = MRC, 1 = + LRC, 2 = + ECON (one row per ratio)."""
+    every = np.ones(ratios.shape[0], dtype=np.bool_)
     for i in prange(size):
-        _robust_point(fields, law, wave, ratio, i, what, mach, ok, iters, True)
-
-
-@njit(parallel=True, **_JIT)
-def _fallback_kernel(fields, law, wave, ratio, index, stage, what, mach, ok, iters):
-    """Robust path for the points in `index` (those the fast path did not verify); where only
-    LRC or ECON failed (stage ≥ 3), the fast MRC stays, so MRC does not depend on `what`."""
-    for t in prange(index.shape[0]):
-        i = index[t]
-        _robust_point(fields, law, wave, ratio, i, what, mach, ok, iters, stage[i] < 3)
+        _robust_point(fields, law, wave, ratios, i, what, mach, ok, iters, True, True, every)
 
 
 # ---------------------------------------------------------------------------------------------
-# Fast path: pow-free residuals, fixed-count Newton in lockstep over chunks, per-point checks
+# Fast path: pow-free residuals, Newton in lockstep passes over blocks, per-point checks
 # ---------------------------------------------------------------------------------------------
 
-_CHUNK = 256  # points per lockstep chunk (its scratch stays in L1/L2)
-_FREE_STEPS = 3  # Newton steps on the wave-free g from the analytic guess (A4/A9)
-_MODEL_STEPS = 8  # Newton steps on the polynomial start model of the wave-drag root
-_WAVE_STEPS = 5  # Newton steps on g with wave drag from the model start
-_LRC_STEPS = 5  # from the quadratic model of H about MRC
-_ECON_STEPS = 8  # from the linear model of dH/dM about MRC (the root may be far above)
-_MARGIN = 1e-9  # relative margin on signs the robust path would evaluate (else: fall back)
+_B = 128
+_FREE_STEPS = 4
+_MODEL_STEPS = 5
+_WAVE_STEPS = 6
+_LRC_STEPS = 6
+_ECON_MODEL_STEPS = 4
+_ECON_STEPS = 8
+_SPARSE = 4  # a stage steps only its live points once at most 1/_SPARSE of the block are
+_MARGIN = 1e-9
 _LRC_GAP = 1.0 / LRC_SAR_FRACTION - 1.0
-_FAST_FLAGS = {"contract"}
-_FAST_JIT = {"error_model": "numpy", "cache": True, "nogil": True, "fastmath": _FAST_FLAGS}
+_INV_HI = 1.0 / M_HI
+_FLAGS = {"contract"}
+_FJ = {"error_model": "numpy", "cache": True, "nogil": True, "fastmath": _FLAGS}
+_IL = {"inline": "always", "error_model": "numpy", "fastmath": _FLAGS}
 
-# scratch rows of one chunk: the point's parameters, then working values
-_K, _CD0, _KI, _KC, _PG, _C0, _E, _FSK, _Z, _LM, _N, _W, _CR = range(13)
-_M, _LO, _START, _GF, _G1F, _STEP, _ITC, _ST, _TOP, _ITW = range(13, 23)
-_MMRC, _SMRC, _G1MRC, _SCALE, _BASE, _TARGET, _ITL, _CC, _WHY = range(23, 32)
-_G, _G1, _S, _S1, _PSI, _X, _X1, _RHO, _HI, _GLO, _XLO = range(32, 43)
-_U, _BW, _AL, _MD = range(43, 47)
-_NROWS = 47
+# block rows
+(
+    _CD0,
+    _KCK,
+    _KIK,
+    _C0,
+    _EK,
+    _FSK,
+    _Z,
+    _LM,
+    _NN,
+    _W,
+    _LO,
+    _M,
+    _ITC,
+    _ST,
+    _G1F,
+    _GF,
+    _START,
+    _ITW,
+    _TOP,
+    _GLO,
+    _XLO,
+    _WHY,
+    _MMRC,
+    _G1MRC,
+    _SCALE,
+    _IBASE,
+    _TARGET,
+    _ITL,
+    _SHI,
+    _GHI,
+    _RHOHI,
+    _ML,
+    _VL,
+    _AL,
+    _LST,
+    _IPHI,
+    _CC,
+    _K,
+    _KI,
+    _PG,
+    _KC,
+    _E,
+    _G1S,
+    _U,
+    _BW,
+    _ALM,
+    _CM,
+    _LEN,
+    _X1S,
+    _CR,
+    _B3,
+    _C3,
+    _DEL,
+) = range(53)
+_NROWS = 53
 
 
-@njit(**_FAST_JIT)
+@njit(**_IL)
+def _lock_pow(xp, m):
+    xx = xp * xp
+    pm2 = (
+        1.0
+        if m == 2.0
+        else (xp if m == 3.0 else (xx if m == 4.0 else xx * (xp if m == 5.0 else xx)))
+    )
+    return pm2, pm2 * xp
+
+
+@njit(**_IL)
+def _gfree(mach, cd0, kck, kik, nn, shift):
+    """Wave-free g = ψ·s + s' and g' (one division)."""
+    ms = mach + shift
+    r = 1.0 / (mach * ms)
+    inv = ms * r
+    q = mach * r
+    inv2 = inv * inv
+    s = cd0 * mach + kck * inv + kik * inv2 * inv
+    s1 = cd0 - kck * inv2 - 3.0 * kik * inv2 * inv2
+    s2 = 2.0 * kck * inv2 * inv + 12.0 * kik * inv2 * inv2 * inv
+    psi = nn * q
+    return psi * s + s1, -psi * q * s + psi * s1 + s2
+
+
+@njit(**_IL)
+def _geval(mach, wave, cd0, kck, kik, c0, ek, fsk, z, m, nn, shift):
+    """g = ψ·s + s', g', s, s', ψ, x, x', 1/M (one division)."""
+    ms = mach + shift
+    r = 1.0 / (mach * ms)
+    inv = ms * r
+    q = mach * r
+    inv2 = inv * inv
+    s = cd0 * mach + kck * inv + kik * inv2 * inv
+    s1 = cd0 - kck * inv2 - 3.0 * kik * inv2 * inv2
+    s2 = 2.0 * kck * inv2 * inv + 12.0 * kik * inv2 * inv2 * inv
+    x = mach - c0 + ek * inv2 + fsk * inv
+    x1 = 1.0 - 2.0 * ek * inv2 * inv - fsk * inv2
+    x2 = 6.0 * ek * inv2 * inv2 + 2.0 * fsk * inv2 * inv
+    on = x > 0.0 and wave > 0.0
+    xp = x if on else 0.0
+    zw = z if on else 0.0
+    pm2, pm1 = _lock_pow(xp, m)
+    zm = zw * m
+    s += zw * pm1 * xp * mach
+    s1 += zw * pm1 * xp + zm * pm1 * x1 * mach
+    s2 += zm * ((m - 1.0) * pm2 * x1 * x1 * mach + pm1 * x2 * mach + 2.0 * pm1 * x1)
+    psi = nn * q
+    psi1 = -psi * q
+    return psi * s + s1, psi1 * s + psi * s1 + s2, s, s1, psi, x, x1, inv
+
+
+@njit(**_IL)
+def _rho_series(r, nn):
+    y = (r - 1.0) / (r + 1.0)
+    y2 = y * y
+    poly = 1.0 / 25.0
+    poly = poly * y2 + 1.0 / 23.0
+    poly = poly * y2 + 1.0 / 21.0
+    poly = poly * y2 + 1.0 / 19.0
+    poly = poly * y2 + 1.0 / 17.0
+    poly = poly * y2 + 1.0 / 15.0
+    poly = poly * y2 + 1.0 / 13.0
+    poly = poly * y2 + 1.0 / 11.0
+    poly = poly * y2 + 1.0 / 9.0
+    poly = poly * y2 + 1.0 / 7.0
+    poly = poly * y2 + 1.0 / 5.0
+    poly = poly * y2 + 1.0 / 3.0
+    poly = poly * y2 + 1.0
+    u = 0.125 * nn * y * poly
+    ex = 1.0 + u * (1.0 / 10.0)
+    ex = 1.0 + ex * u * (1.0 / 9.0)
+    ex = 1.0 + ex * u * (1.0 / 8.0)
+    ex = 1.0 + ex * u * (1.0 / 7.0)
+    ex = 1.0 + ex * u * (1.0 / 6.0)
+    ex = 1.0 + ex * u * (1.0 / 5.0)
+    ex = 1.0 + ex * u * (1.0 / 4.0)
+    ex = 1.0 + ex * u * (1.0 / 3.0)
+    ex = 1.0 + ex * u * (1.0 / 2.0)
+    ex = 1.0 + ex * u
+    ex = ex * ex
+    ex = ex * ex
+    ex = ex * ex
+    return ex * ex
+
+
+@njit(**_FJ)
 def _load(src, dst, i0, nb):
-    """dst[:nb] = the chunk's values of a per-point field (or its one shared value)."""
     if src.shape[0] == 1:
         v = src[0]
         for j in range(nb):
@@ -268,384 +426,541 @@ def _load(src, dst, i0, nb):
             dst[j] = src[i0 + j]
 
 
-@njit(**_FAST_JIT)
-def _eval_g(sc, nb, row, wave_mode, law):
-    """g = H'/φ = ψ·s + s' (s = R/M, ψ = φ'/φ) and g' at the Mach of scratch row `row`.
-
-    Writes rows _G, _G1, _S, _S1, _PSI, _X, _X1 (x, x' the wave bracket). Same root as
-    `objective.mrc_residual` (φ > 0) but no transcendental: for Prandtl–Glauert off and an
-    integer Lock exponent m in 2..6 (the caller checks both). Wave drag: `wave_mode` 0 off,
-    1 on, 2 as the point's `wave`. One vectorisable loop over the chunk.
-    """
-    mach_row = sc[row]
-    kk, cd0, ki, kc, c0, ee, fsk, zz, lm, nn, ww = (
-        sc[_K],
-        sc[_CD0],
-        sc[_KI],
-        sc[_KC],
-        sc[_C0],
-        sc[_E],
-        sc[_FSK],
-        sc[_Z],
-        sc[_LM],
-        sc[_N],
-        sc[_W],
-    )
-    out_g, out_g1, out_s, out_s1 = sc[_G], sc[_G1], sc[_S], sc[_S1]
-    out_psi, out_x, out_x1 = sc[_PSI], sc[_X], sc[_X1]
+@njit(**_IL)
+def _free_pass(sc, nb, it, shift):
+    """One wave-free Newton step on every live point (itc 0) of the block: the number of
+    points still live after it."""
+    mm, itc, g1f = sc[_M], sc[_ITC], sc[_G1F]
+    cd0, kck, kik, nn = sc[_CD0], sc[_KCK], sc[_KIK], sc[_NN]
+    pending = 0
     for j in range(nb):
-        mach = mach_row[j]
+        x = mm[j]
+        g, g1 = _gfree(x, cd0[j], kck[j], kik[j], nn[j], shift)
+        d = g / g1
+        live = itc[j] == 0.0
+        conv = abs(d) <= TOLERANCE
+        # blends, not conditional stores (those become slow masked stores)
+        lf = 1.0 if live else 0.0
+        mm[j] = x - d * lf
+        g1f[j] = g1f[j] * (1.0 - lf) + g1 * lf  # exact: g1 while live, then kept
+        itc[j] = itc[j] + it * (1.0 if (live and conv) else 0.0)
+        pending += 1 if (live and not conv) else 0
+    return pending
+
+
+@njit(**_IL)
+def _compact(state, nb, idx, cnt):
+    """The live points (state 0) of the block (cnt < 0) or of idx[:cnt], into idx: their count."""
+    out = 0
+    if cnt < 0:
+        for j in range(nb):
+            if state[j] == 0.0:
+                idx[out] = j
+                out += 1
+    else:
+        for t in range(cnt):
+            j = idx[t]
+            if state[j] == 0.0:
+                idx[out] = j
+                out += 1
+    return out
+
+
+@njit(**_IL)
+def _wave_step(j, it, shift, mm, itw, cd0, kck, kik, c0, ek, fsk, z, lm, nn):
+    x = mm[j]
+    g, g1, _, _, _, _, _, _ = _geval(
+        x, 1.0, cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
+    )
+    d = g / g1
+    live = itw[j] == 0.0
+    conv = abs(d) <= TOLERANCE
+    mm[j] = x - d * (1.0 if live else 0.0)
+    itw[j] = itw[j] + it * (1.0 if (live and conv) else 0.0)
+    return 1 if (live and not conv) else 0
+
+
+@njit(**_IL)
+def _wave_pass(sc, nb, it, shift, idx, cnt):
+    """One Newton step with wave drag on the live points (itw 0): the block (cnt < 0) or the
+    compacted idx[:cnt]. Returns how many are still live."""
+    mm, itw = sc[_M], sc[_ITW]
+    cd0, kck, kik, c0, ek = sc[_CD0], sc[_KCK], sc[_KIK], sc[_C0], sc[_EK]
+    fsk, z, lm, nn = sc[_FSK], sc[_Z], sc[_LM], sc[_NN]
+    pending = 0
+    if cnt < 0:
+        for j in range(nb):
+            pending += _wave_step(j, it, shift, mm, itw, cd0, kck, kik, c0, ek, fsk, z, lm, nn)
+    else:
+        for t in range(cnt):
+            j = idx[t]
+            pending += _wave_step(j, it, shift, mm, itw, cd0, kck, kik, c0, ek, fsk, z, lm, nn)
+    return pending
+
+
+@njit(**_IL)
+def _lrc_step(j, it, shift, use_rho, mm, itl, target, ibase, ml, vl, al, rows):
+    cd0, kck, kik, c0, ek, fsk, z, lm, nn, ww = rows
+    x = mm[j]
+    g, g1, s, _, psi, _, _, _ = _geval(
+        x, ww[j], cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
+    )
+    rho = _rho_series((x + shift) * ibase[j], nn[j]) if use_rho else 1.0
+    # Halley on F = ρ·s − target: F' = ρ·g, F'' = ρ·(ψ·g + g') (no further evaluation)
+    f1 = rho * g
+    f2 = rho * (psi * g + g1)
+    d = (rho * s - target[j]) / f1
+    corr = 1.0 - 0.5 * d * f2 / f1
+    d = d / corr if (corr > 0.5 and corr < 2.0) else d
+    live = itl[j] == 0.0
+    conv = abs(d) <= TOLERANCE
+    mm[j] = x - d * (1.0 if live else 0.0)
+    # for the ECON start model: H'/φ_MRC and its slope at the last Mach evaluated while live
+    # (exact blends: a frozen point keeps them, whatever further passes its block runs)
+    lf = 1.0 if live else 0.0
+    ml[j] = ml[j] * (1.0 - lf) + x * lf
+    vl[j] = vl[j] * (1.0 - lf) + f1 * lf
+    al[j] = al[j] * (1.0 - lf) + f2 * lf
+    itl[j] = itl[j] + it * (1.0 if (live and conv) else 0.0)
+    return 1 if (live and not conv) else 0
+
+
+@njit(**_IL)
+def _lrc_pass(sc, nb, it, shift, use_rho, idx, cnt):
+    """One LRC step (as `_wave_pass`, state itl)."""
+    mm, itl, target, ibase = sc[_M], sc[_ITL], sc[_TARGET], sc[_IBASE]
+    ml, vl, al = sc[_ML], sc[_VL], sc[_AL]
+    rows = (sc[_CD0], sc[_KCK], sc[_KIK], sc[_C0], sc[_EK], sc[_FSK], sc[_Z], sc[_LM], sc[_NN])
+    rows = rows + (sc[_W],)
+    pending = 0
+    if cnt < 0:
+        for j in range(nb):
+            pending += _lrc_step(j, it, shift, use_rho, mm, itl, target, ibase, ml, vl, al, rows)
+    else:
+        for t in range(cnt):
+            j = idx[t]
+            pending += _lrc_step(j, it, shift, use_rho, mm, itl, target, ibase, ml, vl, al, rows)
+    return pending
+
+
+@njit(**_IL)
+def _econ_step(j, it, shift, use_rho, mm, itl, cc, ibase, rows):
+    cd0, kck, kik, c0, ek, fsk, z, lm, nn, ww = rows
+    x = mm[j]
+    g, g1, _, _, psi, _, _, inv = _geval(
+        x, ww[j], cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
+    )
+    rho = _rho_series((x + shift) * ibase[j], nn[j]) if use_rho else 1.0
+    ci2 = cc[j] * inv * inv
+    d = (rho * g - ci2) / (rho * (psi * g + g1) + 2.0 * ci2 * inv)
+    live = itl[j] == 0.0
+    conv = abs(d) <= TOLERANCE
+    mm[j] = x - d * (1.0 if live else 0.0)
+    itl[j] = itl[j] + it * (1.0 if (live and conv) else 0.0)
+    return 1 if (live and not conv) else 0
+
+
+@njit(**_IL)
+def _econ_pass(sc, nb, it, shift, use_rho, idx, cnt):
+    """One ECON Newton step (as `_wave_pass`, state itl)."""
+    mm, itl, cc, ibase = sc[_M], sc[_ITL], sc[_CC], sc[_IBASE]
+    rows = (sc[_CD0], sc[_KCK], sc[_KIK], sc[_C0], sc[_EK], sc[_FSK], sc[_Z], sc[_LM], sc[_NN])
+    rows = rows + (sc[_W],)
+    pending = 0
+    if cnt < 0:
+        for j in range(nb):
+            pending += _econ_step(j, it, shift, use_rho, mm, itl, cc, ibase, rows)
+    else:
+        for t in range(cnt):
+            j = idx[t]
+            pending += _econ_step(j, it, shift, use_rho, mm, itl, cc, ibase, rows)
+    return pending
+
+
+@njit(**_IL)
+def _mrc_block(sc, nb, law, shift, use_rho, idx):
+    """MRC of the block's points (rows loaded): row _M, _ST (1 verified), _ITC, _WHY."""
+    kk, cd0, ki, kc, pg, c0, ee = sc[_K], sc[_CD0], sc[_KI], sc[_KC], sc[_PG], sc[_C0], sc[_E]
+    kck, kik, ek, fsk, lm, nn, ww = sc[_KCK], sc[_KIK], sc[_EK], sc[_FSK], sc[_LM], sc[_NN], sc[_W]
+    z = sc[_Z]
+    lo, mm, itc, st, g1f, gf, start = (
+        sc[_LO],
+        sc[_M],
+        sc[_ITC],
+        sc[_ST],
+        sc[_G1F],
+        sc[_GF],
+        sc[_START],
+    )
+    itw, top, glo, xlo, why = sc[_ITW], sc[_TOP], sc[_GLO], sc[_XLO], sc[_WHY]
+    g1s = sc[_G1S]
+    u_row, bw_row, al_row, c_row, len_row, x1s_row = (
+        sc[_U],
+        sc[_BW],
+        sc[_ALM],
+        sc[_CM],
+        sc[_LEN],
+        sc[_X1S],
+    )
+    # ---- parameters, analytic wave-free guess
+    for j in range(nb):
         k = kk[j]
-        m = lm[j]
-        wave = 0.0 if wave_mode == 0 else (1.0 if wave_mode == 1 else ww[j])
-        inv = 1.0 / mach
-        inv2 = inv * inv
-        kck = kc[j] * k
-        kik = ki[j] * k * k
-        s = cd0[j] * mach + kck * inv + kik * inv2 * inv
-        s1 = cd0[j] - kck * inv2 - 3.0 * kik * inv2 * inv2
-        s2 = 2.0 * kck * inv2 * inv + 12.0 * kik * inv2 * inv2 * inv
-        ek = ee[j] * k
-        f = fsk[j]
-        x = mach - c0[j] + ek * inv2 + f * inv
-        x1 = 1.0 - 2.0 * ek * inv2 * inv - f * inv2
-        x2 = 6.0 * ek * inv2 * inv2 + 2.0 * f * inv2 * inv
-        on = x > 0.0 and wave > 0.0
-        xp = x if on else 0.0
-        zw = zz[j] if on else 0.0
-        xx = xp * xp
-        pm2 = (
-            1.0
-            if m == 2.0
-            else (xp if m == 3.0 else (xx if m == 4.0 else xx * (xp if m == 5.0 else xx)))
-        )
-        pm1 = pm2 * xp
-        # wave share of s: z·x^m·M
-        zm = zw * m
-        s += zw * pm1 * xp * mach
-        s1 += zw * pm1 * xp + zm * pm1 * x1 * mach
-        s2 += zm * ((m - 1.0) * pm2 * x1 * x1 * mach + pm1 * x2 * mach + 2.0 * pm1 * x1)
-        if law == 3:
-            q = 1.0 / (1.0 + mach)
-            psi = nn[j] * q
-            psi1 = -psi * q
-        elif law == 2:
-            psi = nn[j] * inv
-            psi1 = -psi * inv
+        md = math.sqrt(k * math.sqrt(ki[j] / cd0[j]))
+        lo[j] = 0.5 * md
+        n = nn[j]
+        if law == 2:
+            guess = math.sqrt(math.sqrt((3.0 - n) / (1.0 + n))) * md
         else:
-            psi = 0.0
-            psi1 = 0.0
-        out_g[j] = psi * s + s1
-        out_g1[j] = psi1 * s + psi * s1 + s2
-        out_s[j] = s
-        out_s1[j] = s1
-        out_psi[j] = psi
-        out_x[j] = x
-        out_x1[j] = x1
-
-
-@njit(**_FAST_JIT)
-def _eval_rho(sc, nb, row, law):
-    """Row _RHO = φ(M)/φ(M_MRC) at the Mach of row `row` (1 for laws a, b), by series:
-    log r = 2·atanh((r−1)/(r+1)), exp(t) = exp(t/16)^16. Vectorisable; relative error ≲ 1e-14
-    for r = base ratio in [0.5, 2], which moves LRC/ECON roots by ≲ 1e-13."""
-    mach_row, base, nn, out = sc[row], sc[_BASE], sc[_N], sc[_RHO]
-    if law != 2 and law != 3:
-        for j in range(nb):
-            out[j] = 1.0
-        return
-    shift = 1.0 if law == 3 else 0.0
-    for j in range(nb):  # one straight-line pass (no inner loops, so the j loop vectorises)
-        r = (mach_row[j] + shift) / base[j]
-        y = (r - 1.0) / (r + 1.0)
-        y2 = y * y
-        # atanh(y)/y = Σ y^(2i)/(2i+1), i < 13, by Horner
-        poly = 1.0 / 25.0
-        poly = poly * y2 + 1.0 / 23.0
-        poly = poly * y2 + 1.0 / 21.0
-        poly = poly * y2 + 1.0 / 19.0
-        poly = poly * y2 + 1.0 / 17.0
-        poly = poly * y2 + 1.0 / 15.0
-        poly = poly * y2 + 1.0 / 13.0
-        poly = poly * y2 + 1.0 / 11.0
-        poly = poly * y2 + 1.0 / 9.0
-        poly = poly * y2 + 1.0 / 7.0
-        poly = poly * y2 + 1.0 / 5.0
-        poly = poly * y2 + 1.0 / 3.0
-        poly = poly * y2 + 1.0
-        u = 0.125 * nn[j] * y * poly  # (n·log r)/16
-        # exp(u) = Σ u^i/i!, i ≤ 10, by Horner, then squared four times
-        ex = 1.0 + u * (1.0 / 10.0)
-        ex = 1.0 + ex * u * (1.0 / 9.0)
-        ex = 1.0 + ex * u * (1.0 / 8.0)
-        ex = 1.0 + ex * u * (1.0 / 7.0)
-        ex = 1.0 + ex * u * (1.0 / 6.0)
-        ex = 1.0 + ex * u * (1.0 / 5.0)
-        ex = 1.0 + ex * u * (1.0 / 4.0)
-        ex = 1.0 + ex * u * (1.0 / 3.0)
-        ex = 1.0 + ex * u * (1.0 / 2.0)
-        ex = 1.0 + ex * u
-        ex = ex * ex
-        ex = ex * ex
-        ex = ex * ex
-        out[j] = ex * ex
-
-
-@njit(parallel=True, **_FAST_JIT)
-def _fast_kernel(fields, law, wave, ratio, size, what, mach, ok, iters, fallback):
-    """Lockstep fast path over chunks of points; fallback[i] > 0 where point i failed a check
-    (the stage: 1 free MRC, 2 wave MRC, 3 LRC, 4 ECON) and must be solved robustly."""
-    nchunk = (size + _CHUNK - 1) // _CHUNK
-    for c in prange(nchunk):
-        i0 = c * _CHUNK
-        nb = min(_CHUNK, size - i0)
-        sc = np.empty((_NROWS, _CHUNK))
-        _load(fields[0], sc[0], i0, nb)
-        _load(fields[1], sc[1], i0, nb)
-        _load(fields[2], sc[2], i0, nb)
-        _load(fields[3], sc[3], i0, nb)
-        _load(fields[4], sc[4], i0, nb)
-        _load(fields[5], sc[5], i0, nb)
-        _load(fields[6], sc[6], i0, nb)
-        _load(fields[7], sc[7], i0, nb)
-        _load(fields[8], sc[8], i0, nb)
-        _load(fields[9], sc[9], i0, nb)
-        _load(fields[10], sc[10], i0, nb)
-        _load(wave, sc[_W], i0, nb)
-        _load(ratio, sc[_CR], i0, nb)
-        kk, cd0, ki, pg, c0 = sc[_K], sc[_CD0], sc[_KI], sc[_PG], sc[_C0]
-        ee, fsk, lm, nn, ww, cr = sc[_E], sc[_FSK], sc[_LM], sc[_N], sc[_W], sc[_CR]
-        mm, lo, start, gf, g1f, step = sc[_M], sc[_LO], sc[_START], sc[_GF], sc[_G1F], sc[_STEP]
-        itc, st, top, itw, why = sc[_ITC], sc[_ST], sc[_TOP], sc[_ITW], sc[_WHY]
-        m_mrc, s_mrc, g1_mrc, scale_mrc = sc[_MMRC], sc[_SMRC], sc[_G1MRC], sc[_SCALE]
-        base_mrc, target, itl, cc = sc[_BASE], sc[_TARGET], sc[_ITL], sc[_CC]
-        gg, g1v, sv, s1v, psiv, xv, x1v, rho = (
-            sc[_G],
-            sc[_G1],
-            sc[_S],
-            sc[_S1],
-            sc[_PSI],
-            sc[_X],
-            sc[_X1],
-            sc[_RHO],
-        )
-        hi = sc[_HI]
-
-        # ---- wave-free MRC from the analytic guess (st: 0 fall back, 1 solved, 2 wave root)
-        mach_md, u_row = sc[_MD], sc[_U]
-        for j in range(nb):
-            md = math.sqrt(kk[j] * math.sqrt(ki[j] / cd0[j]))
-            mach_md[j] = md
-            lo[j] = 0.5 * md
-            hi[j] = M_HI
-            if law == 2:
-                guess = math.sqrt(math.sqrt((3.0 - nn[j]) / (1.0 + nn[j]))) * md
-            else:
-                guess = math.sqrt(math.sqrt(3.0)) * md
-            mm[j] = guess
-            itc[j] = 0.0
-            m = lm[j]
-            m_ok = m == 2.0 or m == 3.0 or m == 4.0 or m == 5.0 or m == 6.0
-            good = pg[j] == 0.0 and m_ok and cd0[j] > 0.0 and ki[j] > 0.0 and kk[j] > 0.0
-            st[j] = 1.0 if good else 0.0
-        if law == 3:  # A9 with the local exponent of (1+M)^n, three times (solver.free_mrc_guess)
-            for _ in range(3):
-                for j in range(nb):
-                    guess = mm[j]
-                    n_eff = nn[j] * guess / (1.0 + guess)
-                    mm[j] = math.sqrt(math.sqrt((3.0 - n_eff) / (1.0 + n_eff))) * mach_md[j]
-        for it in range(1, _FREE_STEPS + 1):
-            _eval_g(sc, nb, _M, 0, law)
+            guess = math.sqrt(math.sqrt(3.0)) * md
+        mm[j] = guess
+        m = lm[j]
+        m_ok = m == 2.0 or m == 3.0 or m == 4.0 or m == 5.0 or m == 6.0
+        good = pg[j] == 0.0 and m_ok and cd0[j] > 0.0 and ki[j] > 0.0 and k > 0.0
+        st[j] = 1.0 if good else 0.0
+        itc[j] = 0.0 if good else -1.0
+        g1f[j] = 0.0
+        kck[j] = kc[j] * k
+        kik[j] = ki[j] * k * k
+        ek[j] = ee[j] * k
+        nn[j] = n if use_rho else 0.0
+    if law == 3:  # A9 with the local exponent n·M/(1+M) of (1+M)^n, three times, as passes
+        for _ in range(3):
             for j in range(nb):
-                d = gg[j] / g1v[j]
-                mm[j] -= d
-                step[j] = d
-                g1f[j] = g1v[j]
-                itc[j] = it if (itc[j] == 0.0 and abs(d) <= TOLERANCE) else itc[j]
-        _eval_g(sc, nb, _LO, 0, law)
+                g = mm[j]
+                n = nn[j]
+                ratio = (3.0 * (1.0 + g) - n * g) / ((1.0 + g) + n * g)
+                mm[j] = math.sqrt(math.sqrt(ratio)) * (2.0 * lo[j])
+    for it in range(1, _FREE_STEPS + 1):
+        if _free_pass(sc, nb, float(it), shift) == 0:
+            break
+    any_wave = False
+    for j in range(nb):
+        g_lo, _ = _gfree(lo[j], cd0[j], kck[j], kik[j], nn[j], shift)
+        g_hi, g1_hi = _gfree(M_HI, cd0[j], kck[j], kik[j], nn[j], shift)
+        x = mm[j]
+        ix = 1.0 / x
+        xb = x - c0[j] + (ek[j] * ix + fsk[j]) * ix
+        free_ok = itc[j] > 0.0 and x > lo[j] and x < M_HI and g_lo < 0.0 and g_hi > 0.0
+        has_wave = ww[j] > 0.0
+        beyond = g_lo < 0.0 and g_hi < 0.0 and has_wave
+        s_free = 1.0 if (not has_wave or xb < -1e-12) else (2.0 if xb > 1e-12 else 0.0)
+        s_new = s_free if free_ok else (2.0 if beyond else 0.0)
+        st[j] = s_new if st[j] == 1.0 else 0.0
+        why[j] = 1.0 if st[j] == 0.0 else 0.0
+        start[j] = x if free_ok else M_HI
+        gf[j] = 0.0 if free_ok else g_hi
+        g1s[j] = g1f[j] if free_ok else g1_hi
+        itc[j] = itc[j] * (1.0 if free_ok else 0.0)
+        itw[j] = 0.0 if st[j] == 2.0 else -1.0
+        any_wave |= st[j] == 2.0
+    if any_wave:
         for j in range(nb):
-            top[j] = gg[j]  # g at lo
-        _eval_g(sc, nb, _HI, 0, law)
+            s0 = start[j]
+            g, _, s, s1, psi, xs, x1s, _ = _geval(
+                s0, 1.0, cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
+            )
+            bw = g - gf[j]
+            al = g1s[j] * xs / x1s
+            top[j] = g - _MARGIN * (abs(psi * s) + abs(s1))
+            # start model: W·u^p + a·u = c, its root u in (0, 1] by Newton from above
+            p = lm[j] - 1.0
+            c = al - gf[j]
+            wpt = st[j] == 2.0
+            regular = wpt and bw > 0.0 and al > 0.0 and c > 0.0
+            y = c / bw if regular else 1.0
+            y = min(y, 1.0)
+            # an upper bound of y^(1/p) (y <= 1): y, √y, y^(1/4), y^(1/4), y^(1/8)
+            r2 = math.sqrt(y)
+            r4 = math.sqrt(r2)
+            up = y if p == 1.0 else (r2 if p == 2.0 else (r4 if p <= 4.0 else math.sqrt(r4)))
+            u_row[j] = min(up, c / al) if regular else 1.0
+            bw_row[j] = bw if regular else 0.0
+            al_row[j] = al if regular else 1.0
+            c_row[j] = c if regular else 1.0
+            len_row[j] = xs / x1s
+            x1s_row[j] = x1s
+            gl, _, sl, s1l, psil, xl, _, _ = _geval(
+                lo[j], 1.0, cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
+            )
+            glo[j] = gl + _MARGIN * (abs(psil * sl) + abs(s1l))
+            xlo[j] = xl
+        for _ in range(_MODEL_STEPS):  # passes: the steps of one point form a latency chain
+            for j in range(nb):
+                u = u_row[j]
+                p = lm[j] - 1.0
+                uu = u * u
+                up1 = (
+                    1.0
+                    if p == 1.0
+                    else (u if p == 2.0 else (uu if p == 3.0 else uu * (u if p == 4.0 else uu)))
+                )
+                bw = bw_row[j]
+                al = al_row[j]
+                u_row[j] = u - (bw * up1 * u + al * u - c_row[j]) / (p * bw * up1 + al)
         for j in range(nb):
-            g_lo = top[j]
-            g_hi = gg[j]
+            s0 = start[j]
+            length = len_row[j]
+            u = min(max(u_row[j], 0.0), 1.0)
+            m0 = s0 - length * (1.0 - u)
+            ok0 = m0 > lo[j] and m0 < s0 and x1s_row[j] > 0.0
+            mm[j] = m0 if (ok0 and st[j] == 2.0) else s0
+        cnt = -1
+        for it in range(1, _WAVE_STEPS + 1):
+            pending = _wave_pass(sc, nb, float(it), shift, idx, cnt)
+            if pending == 0:
+                break
+            if _SPARSE * pending <= nb:  # few points left: step only those
+                cnt = _compact(itw, nb, idx, cnt)
+        for j in range(nb):
             x = mm[j]
-            xb = x - c0[j] + ee[j] * kk[j] / (x * x) + fsk[j] / x
-            free_ok = abs(step[j]) <= TOLERANCE and x > lo[j] and x < M_HI
-            free_ok = free_ok and g_lo < 0.0 and g_hi > 0.0
-            has_wave = ww[j] > 0.0
-            beyond = g_lo < 0.0 and g_hi < 0.0 and has_wave
-            # at the free root: no wave drag there → it is the answer; else the wave-drag root
-            # lies below it (or below M_HI when the free root is beyond M_HI)
-            s_free = 1.0 if (not has_wave or xb < -1e-12) else (2.0 if xb > 1e-12 else 0.0)
-            s_new = s_free if free_ok else (2.0 if beyond else 0.0)
-            st[j] = s_new if st[j] == 1.0 else 0.0
-            why[j] = 1.0 if st[j] == 0.0 else 0.0
-            start[j] = x if free_ok else M_HI
-            gf[j] = 0.0 if free_ok else g_hi
-            g1f[j] = g1f[j] if free_ok else g1v[j]
-            itc[j] = itc[j] if free_ok else 0.0
-            mm[j] = x if free_ok else M_HI
-        any_wave = False
-        for j in range(nb):
-            any_wave |= st[j] == 2.0
-        if any_wave:
-            # start model: g ≈ G_f − a·(start − M) + W·u^(m−1), x ≈ x_s·u linear about the
-            # start; its root u in (0, 1] by Newton (convex and increasing, from u = 1)
-            _eval_g(sc, nb, _START, 1, law)
-            big_w, al_row = sc[_BW], sc[_AL]
-            for j in range(nb):
-                big_w[j] = gg[j] - gf[j]
-                al_row[j] = g1f[j] * xv[j] / x1v[j]
-                u_row[j] = 1.0
-                # the wave residual at the bracket top must be clearly > 0 (robust path's sign)
-                top[j] = gg[j] - _MARGIN * (abs(psiv[j] * sv[j]) + abs(s1v[j]))
-                itw[j] = 0.0
-            for _ in range(_MODEL_STEPS):
-                for j in range(nb):
-                    u = u_row[j]
-                    p = lm[j] - 1.0
-                    uu = u * u
-                    up1 = (
-                        1.0
-                        if p == 1.0
-                        else (u if p == 2.0 else (uu if p == 3.0 else uu * (u if p == 4.0 else uu)))
-                    )
-                    bw = big_w[j]
-                    al = al_row[j]
-                    u_row[j] = u - (bw * up1 * u + al * u - (al - gf[j])) / (p * bw * up1 + al)
-            for j in range(nb):
-                s0 = start[j]
-                length = xv[j] / x1v[j]
-                u = min(max(u_row[j], 0.0), 1.0)
-                m0 = s0 - length * (1.0 - u)
-                ok0 = m0 > lo[j] and m0 < s0 and x1v[j] > 0.0
-                mm[j] = m0 if (ok0 and st[j] == 2.0) else s0
-            # the residual with wave drag at lo (the robust bracket's low end unless the
-            # onset lies above lo) must be clearly < 0
-            _eval_g(sc, nb, _LO, 1, law)
-            for j in range(nb):
-                sc[_GLO, j] = gg[j] + _MARGIN * (abs(psiv[j] * sv[j]) + abs(s1v[j]))
-                sc[_XLO, j] = xv[j]
-            for it in range(1, _WAVE_STEPS + 1):
-                _eval_g(sc, nb, _M, 1, law)
-                for j in range(nb):
-                    d = gg[j] / g1v[j] if st[j] == 2.0 else 0.0  # free roots stay put
-                    mm[j] -= d
-                    step[j] = d
-                    itw[j] = it if (itw[j] == 0.0 and abs(d) <= TOLERANCE) else itw[j]
-            for j in range(nb):
-                x = mm[j]
-                xb = x - c0[j] + ee[j] * kk[j] / (x * x) + fsk[j] / x
-                disc = max(4.0 * c0[j] * c0[j] - 12.0 * fsk[j], 0.0)
-                m_star = (2.0 * c0[j] + math.sqrt(disc)) / 6.0
-                cubic = ((m_star - c0[j]) * m_star + fsk[j]) * m_star + ee[j] * kk[j]
-                # solver.onset_mach: the bracket's low end is the onset where the cubic dips
-                # below zero and the onset is above lo (there x(root) > 0 and root > M* put
-                # the root above the onset, as the cubic increases beyond M*), else lo
-                dips = m_star < start[j] and cubic < 0.0
-                onset_above_lo = dips and (lo[j] < m_star or sc[_XLO, j] < 0.0)
-                above_low_end = (xb > 1e-12 and x > m_star) if onset_above_lo else True
-                low_sign = True if onset_above_lo else sc[_GLO, j] < 0.0
-                good = abs(step[j]) <= TOLERANCE and x > lo[j] and x < start[j]
-                good = good and above_low_end and low_sign and top[j] > 0.0
-                wave_pt = st[j] == 2.0
-                st[j] = (1.0 if good else 0.0) if wave_pt else st[j]
-                why[j] = 2.0 if (wave_pt and not good) else why[j]
-                itc[j] = itc[j] + itw[j] if wave_pt else itc[j]
+            ix = 1.0 / x
+            xb = x - c0[j] + (ek[j] * ix + fsk[j]) * ix
+            disc = max(4.0 * c0[j] * c0[j] - 12.0 * fsk[j], 0.0)
+            m_star = (2.0 * c0[j] + math.sqrt(disc)) / 6.0
+            cubic = ((m_star - c0[j]) * m_star + fsk[j]) * m_star + ek[j]
+            dips = m_star < start[j] and cubic < 0.0
+            onset_above_lo = dips and (lo[j] < m_star or xlo[j] < 0.0)
+            above_low_end = (xb > 1e-12 and x > m_star) if onset_above_lo else True
+            low_sign = True if onset_above_lo else glo[j] < 0.0
+            good = itw[j] > 0.0 and x > lo[j] and x < start[j]
+            good = good and above_low_end and low_sign and top[j] > 0.0
+            wave_pt = st[j] == 2.0
+            wf = 1.0 if wave_pt else 0.0
+            st[j] = st[j] - wf * (2.0 - (1.0 if good else 0.0))
+            why[j] = why[j] + (2.0 if (wave_pt and not good) else 0.0)
+            itc[j] = itc[j] + itw[j] * wf
+
+
+@njit(parallel=True, **_FJ)
+def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, econ_fail):
+    """Fast path over blocks of _B points. stage[i]: 0 verified, 1 free MRC, 2 wave MRC,
+    3 LRC failed a check; econ_fail[k, i] where ECON k failed (MRC, LRC verified)."""
+    nblock = (size + _B - 1) // _B
+    shift = 1.0 if law == 3 else 0.0
+    use_rho = law == 2 or law == 3
+    nratio = ratios.shape[0]
+    for c in prange(nblock):
+        i0 = c * _B
+        nb = min(_B, size - i0)
+        sc = np.empty((_NROWS, _B))
+        idx = np.empty(_B, dtype=np.int64)
+        _load(fields[0], sc[_K], i0, nb)
+        _load(fields[1], sc[_CD0], i0, nb)
+        _load(fields[2], sc[_KI], i0, nb)
+        _load(fields[3], sc[_KC], i0, nb)
+        _load(fields[4], sc[_PG], i0, nb)
+        _load(fields[5], sc[_C0], i0, nb)
+        _load(fields[6], sc[_E], i0, nb)
+        _load(fields[7], sc[_FSK], i0, nb)
+        _load(fields[8], sc[_Z], i0, nb)
+        _load(fields[9], sc[_LM], i0, nb)
+        _load(fields[10], sc[_NN], i0, nb)
+        _load(wave, sc[_W], i0, nb)
+        cd0, c0, kck, kik, ek, fsk = sc[_CD0], sc[_C0], sc[_KCK], sc[_KIK], sc[_EK], sc[_FSK]
+        z, lm, nn, ww = sc[_Z], sc[_LM], sc[_NN], sc[_W]
+        mm, itc, st, why = sc[_M], sc[_ITC], sc[_ST], sc[_WHY]
+        _mrc_block(sc, nb, law, shift, use_rho, idx)
         for j in range(nb):
             good = st[j] == 1.0
             mach[0, i0 + j] = mm[j] if good else math.nan
             ok[0, i0 + j] = good
             iters[0, i0 + j] = np.int64(itc[j])
         if what >= 1:
-            # at MRC (in units of φ(M_MRC)): s, g', the size of H'/φ's terms, φ's base
+            m_mrc, g1_mrc, scale, ibase, target, itl = (
+                sc[_MMRC],
+                sc[_G1MRC],
+                sc[_SCALE],
+                sc[_IBASE],
+                sc[_TARGET],
+                sc[_ITL],
+            )
+            s_hi, g_hi_w, rho_hi, ml_r, vl_r, al_r, lst = (
+                sc[_SHI],
+                sc[_GHI],
+                sc[_RHOHI],
+                sc[_ML],
+                sc[_VL],
+                sc[_AL],
+                sc[_LST],
+            )
             for j in range(nb):
-                m_mrc[j] = mm[j] if st[j] == 1.0 else 0.9
-            _eval_g(sc, nb, _MMRC, 2, law)
-            for j in range(nb):
-                x = m_mrc[j]
-                s = sv[j]
-                s_mrc[j] = s
-                g1_mrc[j] = g1v[j]
-                scale_mrc[j] = abs(psiv[j] * s) + abs(s1v[j])
-                base_mrc[j] = 1.0 + x if law == 3 else x
+                x = mm[j] if st[j] == 1.0 else 0.9
+                m_mrc[j] = x
+                g, g1, s, s1, psi, _, _, _ = _geval(
+                    x,
+                    ww[j],
+                    cd0[j],
+                    kck[j],
+                    kik[j],
+                    c0[j],
+                    ek[j],
+                    fsk[j],
+                    z[j],
+                    lm[j],
+                    nn[j],
+                    shift,
+                )
+                g1_mrc[j] = g1
+                scale[j] = abs(psi * s) + abs(s1)
+                ib = 1.0 / (x + shift)
+                ibase[j] = ib
                 target[j] = s / LRC_SAR_FRACTION
-                guess = min(x + math.sqrt(2.0 * _LRC_GAP * s / g1v[j]), M_HI)
+                guess = min(x + math.sqrt(2.0 * _LRC_GAP * s / g1), M_HI)
                 mm[j] = guess if guess > x else min(1.03 * x, M_HI)
-                itl[j] = 0.0
-            # LRC: ρ·s − s_MRC/0.99 = 0 (H − H_MRC/0.99 over φ_MRC), slope ρ·g
+                itl[j] = 0.0 if st[j] == 1.0 else -1.0
+                gh, _, sh, _, _, _, _, _ = _geval(
+                    M_HI,
+                    ww[j],
+                    cd0[j],
+                    kck[j],
+                    kik[j],
+                    c0[j],
+                    ek[j],
+                    fsk[j],
+                    z[j],
+                    lm[j],
+                    nn[j],
+                    shift,
+                )
+                s_hi[j] = sh
+                g_hi_w[j] = gh
+                rho_hi[j] = _rho_series((M_HI + shift) * ib, nn[j]) if use_rho else 1.0
+                ml_r[j] = x
+                vl_r[j] = 0.0
+                al_r[j] = g1
+            cnt = -1
             for it in range(1, _LRC_STEPS + 1):
-                _eval_g(sc, nb, _M, 2, law)
-                _eval_rho(sc, nb, _M, law)
-                for j in range(nb):
-                    d = (rho[j] * sv[j] - target[j]) / (rho[j] * gg[j])
-                    mm[j] -= d
-                    step[j] = d
-                    itl[j] = it if (itl[j] == 0.0 and abs(d) <= TOLERANCE) else itl[j]
-            _eval_g(sc, nb, _HI, 2, law)
-            _eval_rho(sc, nb, _HI, law)
+                if use_rho:
+                    pending = _lrc_pass(sc, nb, float(it), shift, True, idx, cnt)
+                else:
+                    pending = _lrc_pass(sc, nb, float(it), shift, False, idx, cnt)
+                if pending == 0:
+                    break
+                if _SPARSE * pending <= nb:
+                    cnt = _compact(itl, nb, idx, cnt)
             for j in range(nb):
                 x = mm[j]
-                good = st[j] == 1.0 and abs(step[j]) <= TOLERANCE and x > m_mrc[j]
-                good = good and x < M_HI and rho[j] * sv[j] - target[j] > _MARGIN * target[j]
+                mrc_ok = st[j] == 1.0
+                gap_hi = rho_hi[j] * s_hi[j] - target[j]
+                good = mrc_ok and itl[j] > 0.0 and x > m_mrc[j]
+                good = good and x < M_HI and gap_hi > _MARGIN * target[j]
+                # LRC beyond M_HI: no sign change in the robust bracket [M_MRC, M_HI]
+                beyond = mrc_ok and gap_hi < -_MARGIN * target[j]
                 mach[1, i0 + j] = x if good else math.nan
                 ok[1, i0 + j] = good
-                iters[1, i0 + j] = np.int64(itc[j] + itl[j])
-                why[j] = 3.0 if (st[j] == 1.0 and not good) else why[j]
-                st[j] = 1.0 if good else 0.0
+                iters[1, i0 + j] = np.int64(itc[j] + (itl[j] if good else 0.0))
+                # ECON start model state: 1 from the LRC point, 2 linear, 0 no ECON fast
+                lst[j] = 1.0 if good else (2.0 if beyond else 0.0)
+                why[j] = why[j] + (3.0 if (mrc_ok and not good and not beyond) else 0.0)
         if what >= 2:
-            if law == 2 or law == 3:
-                for j in range(nb):  # one pow per point: φ(M_MRC)
-                    cc[j] = cr[j] / base_mrc[j] ** nn[j]
+            iphi, cc = sc[_IPHI], sc[_CC]
+            if use_rho:
+                for j in range(nb):
+                    iphi[j] = ibase[j] ** nn[j]
             else:
                 for j in range(nb):
-                    cc[j] = cr[j]
-            for j in range(nb):
-                x = m_mrc[j]
-                guess = min(x + cc[j] / (x * x * g1_mrc[j]), M_HI)
-                mm[j] = guess if guess > x else min(1.02 * x, M_HI)
-                itl[j] = 0.0
-            # ECON: ρ·g − ĉ/(φ_MRC·M²) = 0 (H' − ĉ/M² over φ_MRC)
-            for it in range(1, _ECON_STEPS + 1):
-                _eval_g(sc, nb, _M, 2, law)
-                _eval_rho(sc, nb, _M, law)
+                    iphi[j] = 1.0
+            crow, b_row, c3_row, del_row = sc[_CR], sc[_B3], sc[_C3], sc[_DEL]
+            for r in range(nratio):
+                _load(ratios[r], crow, i0, nb)
                 for j in range(nb):
-                    inv = 1.0 / mm[j]
-                    ci2 = cc[j] * inv * inv
-                    g = gg[j]
-                    d = (rho[j] * g - ci2) / (rho[j] * (psiv[j] * g + g1v[j]) + 2.0 * ci2 * inv)
-                    mm[j] -= d
-                    step[j] = d
-                    itl[j] = it if (itl[j] == 0.0 and abs(d) <= TOLERANCE) else itl[j]
-            _eval_g(sc, nb, _HI, 2, law)
-            _eval_rho(sc, nb, _HI, law)
-            for j in range(nb):
-                x = mm[j]
-                x0 = m_mrc[j]
-                slope_hi = rho[j] * gg[j]
-                ci_hi = cc[j] / (M_HI * M_HI)
-                at_mrc = cr[j] == 0.0
-                # a cost term lost in the rounding of H'(M_MRC) is left to the robust path
-                clear = cc[j] / (x0 * x0) > _MARGIN * scale_mrc[j]
-                good = abs(step[j]) <= TOLERANCE and x > x0 and x < M_HI and clear
-                good = good and slope_hi - ci_hi > _MARGIN * max(abs(slope_hi), ci_hi)
-                good = st[j] == 1.0 and (at_mrc or good)
-                mach[2, i0 + j] = (x0 if at_mrc else x) if good else math.nan
-                ok[2, i0 + j] = good
-                iters[2, i0 + j] = np.int64(itc[j] + (0.0 if at_mrc else itl[j]))
-                why[j] = 4.0 if (st[j] == 1.0 and not good) else why[j]
-                st[j] = 1.0 if good else 0.0
+                    crj = crow[j]
+                    x0 = m_mrc[j]
+                    ccj = crj * iphi[j]
+                    cc[j] = ccj
+                    a = g1_mrc[j]
+                    # model of H'/φ_MRC about MRC: a·δ + b·δ² + c·δ³ through the LRC point
+                    # (value and slope at the last Mach the LRC solve evaluated)
+                    dl = ml_r[j] - x0
+                    use_l = lst[j] == 1.0 and dl > 0.0
+                    dl = dl if use_l else 1.0
+                    r1 = (vl_r[j] - a * dl) / (dl * dl)  # b + c·dl
+                    r2 = (al_r[j] - a) / dl  # 2b + 3c·dl
+                    c3 = (r2 - 2.0 * r1) / dl
+                    b_row[j] = r1 - c3 * dl if use_l else 0.0
+                    c3_row[j] = c3 if use_l else 0.0
+                    del_row[j] = ccj / (x0 * x0 * a)
+                for _ in range(_ECON_MODEL_STEPS):  # Newton on the model, as passes
+                    for j in range(nb):
+                        delta = del_row[j]
+                        ccj = cc[j]
+                        b = b_row[j]
+                        c3 = c3_row[j]
+                        a = g1_mrc[j]
+                        ixm = 1.0 / (m_mrc[j] + delta)
+                        ci2 = ccj * ixm * ixm
+                        h = ((c3 * delta + b) * delta + a) * delta
+                        h1 = (3.0 * c3 * delta + 2.0 * b) * delta + a
+                        del_row[j] = delta - (h - ci2) / (h1 + 2.0 * ci2 * ixm)
+                for j in range(nb):
+                    x0 = m_mrc[j]
+                    guess = min(x0 + del_row[j], M_HI)
+                    mm[j] = guess if guess > x0 else min(1.02 * x0, M_HI)
+                    active = lst[j] != 0.0 and crow[j] != 0.0
+                    itl[j] = 0.0 if active else -1.0
+                cnt = -1
+                for it in range(1, _ECON_STEPS + 1):
+                    if use_rho:
+                        pending = _econ_pass(sc, nb, float(it), shift, True, idx, cnt)
+                    else:
+                        pending = _econ_pass(sc, nb, float(it), shift, False, idx, cnt)
+                    if pending == 0:
+                        break
+                    if _SPARSE * pending <= nb:
+                        cnt = _compact(itl, nb, idx, cnt)
+                row = 2 + r
+                for j in range(nb):
+                    crj = crow[j]
+                    x = mm[j]
+                    x0 = m_mrc[j]
+                    slope_hi = rho_hi[j] * g_hi_w[j]
+                    ci_hi = cc[j] * (_INV_HI * _INV_HI)
+                    mrc_ok = lst[j] != 0.0
+                    at_mrc = crj == 0.0
+                    clear = cc[j] / (x0 * x0) > _MARGIN * scale[j]
+                    excess_hi = slope_hi - ci_hi
+                    good = itl[j] > 0.0 and x > x0 and x < M_HI and clear
+                    good = good and excess_hi > _MARGIN * max(abs(slope_hi), ci_hi)
+                    beyond = clear and excess_hi < -_MARGIN * max(abs(slope_hi), ci_hi)
+                    good = mrc_ok and (at_mrc or good)
+                    nonconv = mrc_ok and not at_mrc and beyond
+                    mach[row, i0 + j] = (x0 if at_mrc else x) if good else math.nan
+                    ok[row, i0 + j] = good
+                    iters[row, i0 + j] = np.int64(
+                        itc[j] + (0.0 if (at_mrc or not good) else itl[j])
+                    )
+                    econ_fail[r, i0 + j] = mrc_ok and not good and not nonconv
         for j in range(nb):
-            fallback[i0 + j] = np.int8(0.0 if st[j] == 1.0 else why[j])
+            stage[i0 + j] = np.int8(0.0 if st[j] == 1.0 and why[j] == 0.0 else why[j])
+
+
+@njit(parallel=True, **_JIT)
+def _fallback_kernel(fields, law, wave, ratios, index, stage, econ_fail, what, mach, ok, iters):
+    """Robust path for the points in `index` (those the fast path did not verify): everything
+    where MRC failed a check (stage 1, 2); LRC and every ECON from the fast MRC where LRC did
+    (3); else only the ECON rows that failed. So MRC does not depend on `what`, nor LRC and one
+    ECON row on the other cost ratios."""
+    for t in prange(index.shape[0]):
+        i = index[t]
+        s = stage[i]
+        econ = np.empty(ratios.shape[0], dtype=np.bool_)
+        for r in range(ratios.shape[0]):
+            econ[r] = s > 0 or econ_fail[r, i]
+        redo_mrc = s == 1 or s == 2
+        _robust_point(fields, law, wave, ratios, i, what, mach, ok, iters, redo_mrc, s > 0, econ)
 
 
 def _flat(value, shape):
-    """Contiguous float64, length 1 when the value is the same for every point."""
+    """Contiguous read-only float64, length 1 when the value is the same for every point (read-only
+    throughout, so that every call has the same argument types: one compiled specialisation)."""
     a = np.asarray(value, dtype=np.float64)
     if a.size == 1:
-        return a.reshape(1).copy()
-    return np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(-1)
+        out = a.reshape(1).copy()
+    else:
+        out = np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(-1)
+    out = out.view()
+    out.flags.writeable = False
+    return out
 
 
 def _pack(params: Params, wave, extras=(), rows=1):
@@ -665,26 +980,52 @@ def _pack(params: Params, wave, extras=(), rows=1):
     return shape, size, fields, _flat(wave, shape), flat_extras, outputs
 
 
-def _solve(params: Params, wave, cost_ratio, lrc, fast) -> dict[str, Root]:
-    extras = () if cost_ratio is None else (cost_ratio,)
-    what = 2 if extras else (1 if lrc else 0)
-    rows = what + 1
-    shape, size, fields, wave, flat, (mach, ok, iters) = _pack(params, wave, extras, rows)
-    ratio = flat[0] if flat else np.zeros(1)
+def _ratio_rows(flat):
+    """The flat cost ratios as one (count, 1 or size) array (a shared value stays length 1)."""
+    if not flat:
+        return np.zeros((0, 1))
+    width = max(f.shape[0] for f in flat)
+    rows = np.empty((len(flat), width))
+    for r, f in enumerate(flat):
+        rows[r] = f if f.shape[0] == width else f[0]
+    return rows
+
+
+def _run(params: Params, wave, cost_ratios, lrc, fast):
+    """Solve; returns the shape, the (rows, size) outputs and the fast path's fallback codes."""
+    cost_ratios = [] if cost_ratios is None else list(cost_ratios)
+    what = 2 if cost_ratios else (1 if lrc else 0)
+    rows = 2 + len(cost_ratios) if what == 2 else what + 1
+    shape, size, fields, wave, flat, (mach, ok, iters) = _pack(params, wave, cost_ratios, rows)
+    ratios = _ratio_rows(flat)
     law = np.int64(params.law)
+    stage = np.zeros(size, dtype=np.int8)
+    econ_fail = np.zeros((ratios.shape[0], size), dtype=np.bool_)
     if fast:
-        fallback = np.empty(size, dtype=np.int8)
-        _fast_kernel(fields, law, wave, ratio, size, what, mach, ok, iters, fallback)
-        index = np.flatnonzero(fallback)
+        _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, econ_fail)
+        need = stage > 0
+        if econ_fail.shape[0]:
+            need |= econ_fail.any(axis=0)
+        index = np.flatnonzero(need)
         if index.size:
-            _fallback_kernel(fields, law, wave, ratio, index, fallback, what, mach, ok, iters)
+            _fallback_kernel(
+                fields, law, wave, ratios, index, stage, econ_fail, what, mach, ok, iters
+            )
     else:
-        _kernel(fields, law, wave, ratio, size, what, mach, ok, iters)
-    names = ("mrc", "lrc", "econ")[:rows]
-    return {
-        name: Root(mach[j].reshape(shape), ok[j].reshape(shape), iters[j].reshape(shape))
-        for j, name in enumerate(names)
-    }
+        _kernel(fields, law, wave, ratios, size, what, mach, ok, iters)
+    return shape, what, (mach, ok, iters), stage, econ_fail
+
+
+def _roots(shape, outputs, row):
+    mach, ok, iters = outputs
+    return Root(mach[row].reshape(shape), ok[row].reshape(shape), iters[row].reshape(shape))
+
+
+def _solve(params: Params, wave, cost_ratio, lrc, fast) -> dict[str, Root]:
+    ratios = None if cost_ratio is None else [cost_ratio]
+    shape, what, outputs, _, _ = _run(params, wave, ratios, lrc, fast)
+    names = ("mrc", "lrc", "econ")[: what + 1]
+    return {name: _roots(shape, outputs, j) for j, name in enumerate(names)}
 
 
 def solve_mrc_lrc_econ(params: Params, wave, cost_ratio=None, *, lrc=True) -> dict[str, Root]:
@@ -694,6 +1035,22 @@ def solve_mrc_lrc_econ(params: Params, wave, cost_ratio=None, *, lrc=True) -> di
     points it cannot verify are re-solved by the robust path (`solver.py`'s algorithm).
     """
     return _solve(params, wave, cost_ratio, lrc, True)
+
+
+def solve_mrc_lrc_econ_multi(params: Params, wave, cost_ratios, *, lrc=True) -> dict:
+    """MRC and LRC once per point and ECON for every entry of `cost_ratios`, in one kernel pass:
+    {"mrc": Root, "lrc": Root (if `lrc`), "econ": [Root per cost ratio]}. Each ECON Root is
+    identical (bitwise) to `solve_mrc_lrc_econ(params, wave, cost_ratios[k])["econ"]`, and MRC
+    and LRC to that call's (LRC is solved either way: it seeds the ECON start model)."""
+    cost_ratios = list(cost_ratios)
+    if not cost_ratios:
+        return {**solve_mrc_lrc_econ(params, wave, None, lrc=lrc), "econ": []}
+    shape, _, outputs, _, _ = _run(params, wave, cost_ratios, True, True)
+    out = {"mrc": _roots(shape, outputs, 0)}
+    if lrc:
+        out["lrc"] = _roots(shape, outputs, 1)
+    out["econ"] = [_roots(shape, outputs, 2 + r) for r in range(len(cost_ratios))]
+    return out
 
 
 def solve_mrc_lrc_econ_robust(params: Params, wave, cost_ratio=None, *, lrc=True):
@@ -729,20 +1086,19 @@ def solve_min_drag_max_level(params: Params, wave, thrust) -> dict[str, Root]:
 
 def fallback_mask(params: Params, wave, cost_ratio=None, *, lrc=True) -> np.ndarray:
     """Where the fast path hands a point to the robust path (for tests and diagnostics): 0 where
-    it does not, else the stage that failed its checks (1 free MRC, 2 wave MRC, 3 LRC, 4 ECON)."""
-    extras = () if cost_ratio is None else (cost_ratio,)
-    what = 2 if extras else (1 if lrc else 0)
-    shape, size, fields, wave, flat, (out, ok, iters) = _pack(params, wave, extras, what + 1)
-    ratio = flat[0] if flat else np.zeros(1)
-    fallback = np.empty(size, dtype=np.int8)
-    _fast_kernel(fields, np.int64(params.law), wave, ratio, size, what, out, ok, iters, fallback)
-    return fallback.reshape(shape)
+    it does not, else the stage that failed its checks (1 free MRC, 2 wave MRC, 3 LRC, 4 ECON).
+    Stages 1, 2 re-solve everything robustly; 3 LRC and ECON from the fast MRC; 4 ECON alone."""
+    ratios = None if cost_ratio is None else [cost_ratio]
+    shape, _, _, stage, econ_fail = _run(params, wave, ratios, lrc, True)
+    if econ_fail.shape[0]:
+        stage = np.where((stage == 0) & econ_fail.any(axis=0), np.int8(4), stage)
+    return stage.reshape(shape)
 
 
 def warm_up() -> None:
     """Compile (or load from numba's on-disk cache) every kernel of this module, including the
     robust fallback that only points failing the fast path's checks reach, so that no later
-    call pays a compile. The first run on a machine takes a minute or two; later ones < 1 s."""
+    call pays a compile. The first run on a machine takes a few minutes; later ones < 1 s."""
     from .cruise import build_model, conditions, cost_ratio, thrust_coefficients
 
     # the Prandtl–Glauert polar always takes the robust fallback, so it compiles that path too
@@ -754,5 +1110,6 @@ def warm_up() -> None:
         ratio = cost_ratio(model, np.array([0.0, 50.0]), "boeing")
         solve_mrc_lrc_econ(params, wave, ratio)
         solve_mrc_lrc_econ(params, wave, None, lrc=False)
+        solve_mrc_lrc_econ_multi(params, wave, [ratio, 2.0 * ratio])
     solve_mrc_lrc_econ_robust(params, wave, ratio)
     solve_min_drag_max_level(params, wave, thrust_coefficients(model))

@@ -17,11 +17,12 @@ from mrc_core.cruise import build_model, conditions, cost_ratio, solve_speeds  #
 from mrc_core.kernel import (  # noqa: E402
     fallback_mask,
     solve_mrc_lrc_econ,
+    solve_mrc_lrc_econ_multi,
     solve_mrc_lrc_econ_robust,
 )
 
 N = 1500
-ITERATION_SLACK = 6  # ECON: 8 fixed fast steps vs numpy's count from its 1.02·M_MRC start
+ITERATION_SLACK = 6  # the fast path's own counts (per stage, from model starts)
 
 
 def _random_model(engine, law, wave, seed, n=N):
@@ -42,8 +43,10 @@ def _random_model(engine, law, wave, seed, n=N):
 
 
 def _assert_same(reference, kernel, fallback=None):
-    """Same flags, Mach within 1e-10; iterations exactly equal where the robust path answered
-    (`fallback_mask`), at most ITERATION_SLACK more elsewhere (`fallback=None`: bound only)."""
+    """Same flags, Mach within 1e-10; iterations exactly equal where the robust path redid the
+    point from the start (`fallback_mask` 1, 2: MRC failed a check), at most ITERATION_SLACK
+    more elsewhere (`fallback=None`: bound only). Where only LRC or ECON failed (3, 4), the
+    robust path solves them from the fast path's verified MRC, so the counts are mixed."""
     assert set(reference) == set(kernel)
     for name in reference:
         ref, ker = reference[name], kernel[name]
@@ -54,8 +57,7 @@ def _assert_same(reference, kernel, fallback=None):
         assert np.max(np.abs(ker.mach[ok] - ref.mach[ok]), initial=0.0) <= 1e-10, name
         assert np.all(ker.iterations <= ref.iterations + ITERATION_SLACK), name
         if fallback is not None:
-            # the robust path redoes MRC only where MRC itself failed a check (stage 1, 2)
-            redone = (fallback == 1) | (fallback == 2) if name == "mrc" else fallback > 0
+            redone = (fallback == 1) | (fallback == 2)
             robust = np.broadcast_to(redone, ref.iterations.shape)
             np.testing.assert_array_equal(
                 ker.iterations[robust], ref.iterations[robust], err_msg=name
@@ -207,3 +209,98 @@ def test_min_drag_and_max_level_kernel_equals_numpy_path():
             np.testing.assert_allclose(fast[name].mach, reference[name].mach, rtol=0, atol=1e-12)
             np.testing.assert_array_equal(fast[name].iterations, reference[name].iterations)
         assert reference["max_level"].converged.any() and not reference["max_level"].converged.all()
+
+
+def _assert_identical(a, b, name):
+    np.testing.assert_array_equal(a.mach, b.mach, err_msg=name)  # bitwise (NaN where not)
+    np.testing.assert_array_equal(a.converged, b.converged, err_msg=name)
+    np.testing.assert_array_equal(a.iterations, b.iterations, err_msg=name)
+    assert a.mach.shape == b.mach.shape and a.mach.dtype == b.mach.dtype
+
+
+@pytest.mark.parametrize("prandtl_glauert", [False, True])
+@pytest.mark.parametrize("law", ["b", "d"])
+def test_multi_cost_ratios_identical_to_single_calls(law, prandtl_glauert):
+    """One pass for several cost ratios gives, per ratio, exactly the single call's ECON (and
+    its MRC, LRC): per point and cost ratio, including the points the robust path solves
+    (Prandtl–Glauert: all; CI lost in rounding at MRC; a zero and a shared cost ratio)."""
+    model, ratio = _wide_model(
+        load_aircraft(), law, np.arange(900) % 3 != 0, 17, 900, prandtl_glauert=prandtl_glauert
+    )
+    ratios = [ratio, np.zeros_like(ratio), 2.5 * ratio, float(np.median(ratio)), 1e-9 * ratio]
+    multi = solve_mrc_lrc_econ_multi(model.params, model.cond.wave, ratios)
+    assert set(multi) == {"mrc", "lrc", "econ"} and len(multi["econ"]) == len(ratios)
+    lrc_only = solve_mrc_lrc_econ(model.params, model.cond.wave, None)
+    _assert_identical(multi["lrc"], lrc_only["lrc"], "lrc")
+    fell_back = np.zeros(ratio.shape, dtype=bool)
+    for k, r in enumerate(ratios):
+        single = solve_mrc_lrc_econ(model.params, model.cond.wave, r)
+        for name in ("mrc", "lrc"):
+            _assert_identical(multi[name], single[name], f"{name} (ratio {k})")
+        _assert_identical(multi["econ"][k], single["econ"], f"econ {k}")
+        fell_back |= fallback_mask(model.params, model.cond.wave, r) > 0
+        if k in (0, 1):  # and numpy's answer
+            _assert_same(solve_speeds(model, r, "numpy"), single)
+    assert fell_back.any()  # the robust path is exercised
+    assert np.all(
+        multi["econ"][1].mach[multi["mrc"].converged] == multi["mrc"].mach[multi["mrc"].converged]
+    )  # CI 0: ECON is MRC
+    without_lrc = solve_mrc_lrc_econ_multi(model.params, model.cond.wave, ratios, lrc=False)
+    assert set(without_lrc) == {"mrc", "econ"}
+    _assert_identical(without_lrc["econ"][2], multi["econ"][2], "econ without lrc")
+
+
+def test_multi_scalar_point_and_empty():
+    model = build_model(conditions())
+    ratios = [cost_ratio(model, ci, "boeing") for ci in (0.0, 50.0, 100.0)]
+    multi = solve_mrc_lrc_econ_multi(model.params, model.cond.wave, ratios)
+    for k, r in enumerate(ratios):
+        _assert_identical(
+            multi["econ"][k], solve_mrc_lrc_econ(model.params, model.cond.wave, r)["econ"], "econ"
+        )
+        assert multi["econ"][k].mach.shape == ()
+    assert float(multi["econ"][0].mach) == float(multi["mrc"].mach)
+    assert float(multi["econ"][2].mach) > float(multi["econ"][1].mach) > float(multi["mrc"].mach)
+    empty = solve_mrc_lrc_econ_multi(model.params, model.cond.wave, [])
+    assert set(empty) == {"mrc", "lrc", "econ"} and empty["econ"] == []
+
+
+def _slice_params(params, sl, n):
+    return params._replace(
+        **{
+            name: np.asarray(v)[sl]
+            for name, v in params._asdict().items()
+            if name != "law" and np.ndim(v) and np.shape(v)[-1] == n
+        }
+    )
+
+
+@pytest.mark.parametrize("law", ["c", "d"])
+def test_fast_path_result_does_not_depend_on_the_other_points(law):
+    """A point's roots are the same bits whichever points share its lockstep block (stages stop
+    when their block is done and step only the live points late on; a frozen point keeps its
+    state): solving a shifted slice gives exactly the full call's values."""
+    n = 2000
+    model, ratio = _random_model("uhbpr", law, np.arange(n) % 4 != 0, 29, n=n)
+    params, wave = model.params, np.asarray(model.cond.wave, dtype=float)
+    ratios = [ratio, 3.0 * ratio]
+    full = solve_mrc_lrc_econ_multi(params, wave, ratios)
+    for start in (37, 129):
+        sl = slice(start, None)
+        part = solve_mrc_lrc_econ_multi(
+            _slice_params(params, sl, n), wave[sl], [r[sl] for r in ratios]
+        )
+        for name in ("mrc", "lrc"):
+            whole = full[name]
+            _assert_identical(
+                type(whole)(whole.mach[sl], whole.converged[sl], whole.iterations[sl]),
+                part[name],
+                name,
+            )
+        for k in range(len(ratios)):
+            whole = full["econ"][k]
+            _assert_identical(
+                type(whole)(whole.mach[sl], whole.converged[sl], whole.iterations[sl]),
+                part["econ"][k],
+                f"econ {k}",
+            )
