@@ -430,6 +430,22 @@ def solve_speeds(
     return roots
 
 
+def solve_speeds_many(
+    model: Model, cost_ratios, backend: str = "auto", lrc: bool = True
+) -> tuple[dict[str, Root], list[Root]]:
+    """MRC (and LRC) once per point and ECON for each of several cost ratios: (roots, [ECON
+    root per ratio]), the same numbers as `solve_speeds` with each ratio in turn."""
+    wave = model.cond.wave
+    if resolve_backend(backend) == "numba":
+        from .kernel import solve_mrc_lrc_econ_multi
+
+        out = solve_mrc_lrc_econ_multi(model.params, wave, cost_ratios, lrc=lrc)
+        return {k: v for k, v in out.items() if k != "econ"}, out["econ"]
+    roots = solve_speeds(model, None, backend, lrc)
+    econ = [solve_econ(model.params, wave, roots["mrc"], ratio) for ratio in cost_ratios]
+    return roots, econ
+
+
 def solve_envelope(model: Model, backend: str = "auto") -> dict[str, Root]:
     """M_MD and the thrust-limited maximum level-flight Mach (MCT), on the chosen backend."""
     wave, thrust_terms = model.cond.wave, thrust_coefficients(model)

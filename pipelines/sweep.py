@@ -40,9 +40,9 @@ from mrc_core.cruise import (
     evaluate_at_mach,
     resolve_backend,
     solve_envelope,
-    solve_speeds,
+    solve_speeds_many,
 )
-from mrc_core.solver import Root, solve_econ
+from mrc_core.solver import Root
 
 from . import schemas
 from .schemas import AXIS_ORDER, FIXED_COLUMNS, INPUT_COLUMNS, PARTITION_KEYS
@@ -157,14 +157,6 @@ def _chunks(engines, laws, n_wave, group_size, chunk_size) -> list[Chunk]:
 # computing one chunk
 
 
-def _solve_econ(model, backend: str, roots, ratio):
-    """ECON root as `cruise_points(cost_index=...)` solves it on the same backend (the numpy
-    path starts from the chunk's MRC root instead of solving it again)."""
-    if backend == "numba":
-        return solve_speeds(model, ratio, backend, lrc=False)["econ"]
-    return solve_econ(model.params, model.cond.wave, roots["mrc"], ratio)
-
-
 def _float_series(name: str, values) -> pl.Series:
     """A float64 column, null where the solver gave NaN (a point that did not converge)."""
     return pl.Series(name, np.ascontiguousarray(values, dtype=np.float64), nan_to_null=True)
@@ -225,14 +217,12 @@ def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pl.DataFrame, pl.DataFrame 
         pt = "max_level" if column.startswith("max_level_") else column.split("_", 1)[0]
         wanted[pt].append(column)
     ratios = [cost_ratio(model, ci, spec.cost_index_unit) for ci in spec.cost_index]
-    # MRC, LRC and the first cost index's ECON in one pass
-    roots = solve_speeds(model, ratios[0] if plan.has_econ else None, backend, bool(wanted["lrc"]))
+    # MRC, LRC and ECON at every cost index in one pass
+    roots, econ_roots = solve_speeds_many(
+        model, ratios if plan.has_econ else [], backend, bool(wanted["lrc"])
+    )
     if wanted["max_level"]:
         roots["max_level"] = solve_envelope(model, backend)["max_level"]
-    econ_roots = []
-    if plan.has_econ:
-        econ_roots = [roots["econ"]]
-        econ_roots += [_solve_econ(model, backend, roots, ratio) for ratio in ratios[1:]]
     econ_names = [schemas.field_of(c) for c in spec.econ_columns]
     jobs = [(roots[pt], [schemas.field_of(c) for c in cols]) for pt, cols in wanted.items() if cols]
     jobs += [(root, econ_names) for root in econ_roots if econ_names]
