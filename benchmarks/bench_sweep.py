@@ -45,7 +45,6 @@ def spec_text(points: int, columns: list[str] | None) -> tuple[str, int]:
     lines = [
         'aircraft = "reference"',
         f'description = "benchmark, {len(alt) * len(wts) * 100:,} points"',
-        "chunk_size = 262144",
     ]
     if columns:
         lines.append("columns = " + json.dumps(columns))

@@ -81,7 +81,7 @@ def register(subparsers) -> None:
         type=_positive_int,
         default=None,
         metavar="ROWS",
-        help="design points per part file (default: the spec's chunk_size or 262144)",
+        help="design points per part file (default: the spec's chunk_size or 196608)",
     )
     sweep.add_argument("--backend", choices=BACKENDS, default="auto", help="solver backend")
     sweep.add_argument(

@@ -50,15 +50,16 @@ from .spec import Spec, SpecError, estimate_bytes, load_spec
 
 FORMAT = "mrc-sweep"
 FORMAT_VERSION = 1
-DEFAULT_CHUNK_SIZE = 262_144
+DEFAULT_CHUNK_SIZE = 196_608
 # Memory per design point of the chunks in flight (in-process: one computing while the previous
-# one is written; the same for two Dask workers), measured with every output column on 262,144-
-# point chunks: RSS ≈ 0.35 GB + points · (MEMORY_PER_POINT + MEMORY_PER_POINT_PER_CI · CIs),
-# e.g. 1.1 GB with 3 cost indices, 2.1 GB with 10. Chunks shrink to keep that part within
-# MEMORY_PER_CHUNK, so peak RSS stays under 2 GB for any number of cost indices.
+# one is written; with two Dask workers, one chunk each), measured with every output column on
+# 262,144-point chunks: RSS ≈ 0.35 GB + points · (MEMORY_PER_POINT + MEMORY_PER_POINT_PER_CI ·
+# CIs) in-process (1.1 GB with 3 cost indices, 2.1 GB with 10), about 0.6 GB more with two
+# workers (their own interpreters and kernels). Chunks are DEFAULT_CHUNK_SIZE points, or fewer
+# to keep that part within MEMORY_PER_CHUNK, so peak RSS stays under 2 GB either way.
 MEMORY_PER_POINT = 1700
 MEMORY_PER_POINT_PER_CI = 550
-MEMORY_PER_CHUNK = 1_500_000_000
+MEMORY_PER_CHUNK = 1_000_000_000
 MANIFEST = "manifest.json"
 LOCK = ".mrc-sweep.lock"  # held (flock) by the running driver; ignored when DIR is checked
 POINTS_DIR = "points"
