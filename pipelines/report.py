@@ -199,37 +199,26 @@ def _solver_kwargs(key: tuple) -> dict:
 _BOTH = np.array([True, False])[:, None]  # row 0: with wave drag, row 1: without
 
 
-def _points(kwargs: dict, ci: np.ndarray):
-    """Every operating point, with (row 0) and without (row 1) wave drag, per cost index."""
-    return cruise_points(cost_index=ci, wave_drag=_BOTH, **kwargs)
-
-
-def _law_mrc(kwargs: dict, law: str) -> dict:
-    """MRC Mach and range with and without wave drag under fuel law `law` (Table 4): only the
-    MRC root and these two fields (as `pipelines.sweep` does), a third of `cruise_points`."""
-    model = build_model(conditions(**(kwargs | {"fuel_law": law, "wave_drag": _BOTH[:, 0]})))
-    root = solve_speeds(model, lrc=False)["mrc"]
-    return evaluate_at_mach(model, root.mach, root, fields=("mach", "range_nm"))
-
-
-def _curve(kwargs: dict, mach_grid: tuple) -> dict:
-    """The point fields along the Mach grid, with (row 0) and without (row 1) wave drag."""
-    return mach_curve(mach=np.array(mach_grid), wave_drag=_BOTH, **kwargs)
-
-
 @functools.lru_cache(maxsize=64)
 def _solve_points(key: tuple, ci: tuple):
-    return _points(_solver_kwargs(key), np.array(ci))
+    """Every operating point, with (row 0) and without (row 1) wave drag, per cost index."""
+    return cruise_points(cost_index=np.array(ci), wave_drag=_BOTH, **_solver_kwargs(key))
 
 
 @functools.lru_cache(maxsize=256)
 def _solve_law_mrc(key: tuple, law: str) -> dict:
-    return _law_mrc(_solver_kwargs(key), law)
+    """MRC Mach and range with and without wave drag under fuel law `law` (Table 4): only the
+    MRC root and these two fields (as `pipelines.sweep` does), a third of `cruise_points`."""
+    inputs = _solver_kwargs(key) | {"fuel_law": law, "wave_drag": _BOTH[:, 0]}
+    model = build_model(conditions(**inputs))
+    root = solve_speeds(model, lrc=False)["mrc"]
+    return evaluate_at_mach(model, root.mach, root, fields=("mach", "range_nm"))
 
 
 @functools.lru_cache(maxsize=64)
 def _solve_curve(key: tuple, mach_grid: tuple) -> dict:
-    return _curve(_solver_kwargs(key), mach_grid)
+    """The point fields along the Mach grid, with (row 0) and without (row 1) wave drag."""
+    return mach_curve(mach=np.array(mach_grid), wave_drag=_BOTH, **_solver_kwargs(key))
 
 
 def _cache_key(kwargs: dict) -> tuple[tuple, bool]:
@@ -258,17 +247,16 @@ def compute_view(inputs: dict, mach_grid=MACH_GRID) -> CruiseView:
     grid = tuple(np.asarray(mach_grid, dtype=float).tolist())
     key, cacheable = _cache_key(kwargs)
     others = [law for law in FUEL_LAWS if law != kwargs["fuel_law"]]
+    # array inputs make an unhashable key: then the same solves run uncached
+    points_of, law_mrc_of, curve_of = (
+        solve if cacheable else solve.__wrapped__
+        for solve in (_solve_points, _solve_law_mrc, _solve_curve)
+    )
+    law_key = tuple(item for item in key if item[0] != "fuel_law")
     with _one_solver_thread():
-        if cacheable:
-            result = _solve_points(key, tuple(ci.tolist()))
-            law_key = tuple(item for item in key if item[0] != "fuel_law")
-            law_mrc = {law: _solve_law_mrc(law_key, law) for law in others}
-            fields = _solve_curve(key, grid)
-        else:
-            solver = _solver_kwargs(key)
-            result = _points(solver, ci)
-            law_mrc = {law: _law_mrc(solver, law) for law in others}
-            fields = _curve(solver, grid)
+        result = points_of(key, tuple(ci.tolist()))
+        law_mrc = {law: law_mrc_of(law_key, law) for law in others}
+        fields = curve_of(key, grid)
     now = 0 if wave_now else 1
     rows, deltas = [], []
     order = [("mrc", None), ("lrc", None)]
