@@ -347,8 +347,8 @@ class _FieldsAtMach:
 
     def field(self, name: str):
         """One of POINT_FIELDS."""
-        if name in _DIRECT_FIELDS:
-            return getattr(self, _DIRECT_FIELDS[name])
+        if name in _CACHED_FIELDS:
+            return getattr(self, name)
         cond = self.model.cond
         if name == "tas_kt":
             return self.tas_m_s / KT_TO_M_S
@@ -380,7 +380,7 @@ class _FieldsAtMach:
         return getattr(self.parts, name)  # the drag breakdown: cd_*, mach_cr, mach_dd, ...
 
 
-_DIRECT_FIELDS = {"mach": "mach", "cl": "cl", "cd": "cd", "thrust_margin_lb": "thrust_margin_lb"}
+_CACHED_FIELDS = frozenset({"mach", "cl", "cd", "thrust_margin_lb"})  # attributes of the same name
 
 
 def evaluate_at_mach(

@@ -47,31 +47,18 @@ from .schemas import (
     ALL_OUTPUTS,
     AXIS_ORDER,
     ECON_COLUMNS,
+    FIXED_COLUMNS,
     INPUT_COLUMNS,
     NUMERIC_AXES,
     OUTPUT_COLUMNS,
 )
 
 TOP_KEYS = ("aircraft", "description", "axes", "fixed", "columns", "chunk_size")
-AXIS_KEYS = (
-    "altitude_ft",
-    "weight_lb",
-    "wing_area_ft2",
-    "sweep_deg",
-    "engine",
-    "bpr",
-    "fuel_law",
-    "wave_drag",
+# the input columns that a spec may vary (all but point_id and the fixed inputs), plus the CI
+AXIS_KEYS = tuple(c for c in INPUT_COLUMNS if c not in ("point_id", *FIXED_COLUMNS)) + (
     "cost_index",
 )
-FIXED_INPUT_KEYS = (
-    "isa_dev_c",
-    "reserve_fraction",
-    "fuel_lb",
-    "korn_technology_factor",
-    "thickness_ratio",
-    "engines_operating",
-)
+FIXED_INPUT_KEYS = FIXED_COLUMNS
 FIXED_KEYS = FIXED_INPUT_KEYS + ("cost_index_unit",)
 RANGE_KEYS = ("start", "stop", "step")
 MAX_AXIS_LENGTH = 10_000_000

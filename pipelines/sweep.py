@@ -226,7 +226,7 @@ def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pl.DataFrame, pl.DataFrame 
         roots["max_level"] = solve_envelope(model, backend)["max_level"]
     econ_names = [schemas.field_of(c) for c in spec.econ_columns]
     jobs = [(roots[pt], [schemas.field_of(c) for c in cols]) for pt, cols in wanted.items() if cols]
-    jobs += [(root, econ_names) for root in econ_roots if econ_names]
+    jobs += [(root, econ_names) for root in econ_roots]  # none without econ columns
     values = iter(_evaluate_jobs(model, jobs))
 
     series = _input_frame(plan, chunk, ids, axes, fixed)
@@ -467,12 +467,16 @@ def _free_bytes(out: Path) -> int:
     return shutil.disk_usage(probe).free
 
 
+def _check_is_directory(out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        raise SweepError(f"--out {out} exists and is not a directory")
+
+
 def prepare(spec: Spec, out, chunk_size=None, backend="auto", force=False):
     """Check DIR and the disk, create or reopen the manifest. Returns (plan, manifest, done)."""
     resolve_backend(backend)  # ValueError for an unknown backend
     out = Path(out).resolve()
-    if out.exists() and not out.is_dir():
-        raise SweepError(f"--out {out} exists and is not a directory")
+    _check_is_directory(out)
     fresh = not out.exists() or not any(p.name != LOCK for p in out.iterdir())
     if fresh:
         size = chunk_size or spec.chunk_size or DEFAULT_CHUNK_SIZE
@@ -666,8 +670,7 @@ def _exclusive(out: Path):
     """Hold an exclusive lock on DIR for the whole run, so that a second `mrc sweep` on the same
     DIR is refused instead of racing the first. The OS drops the lock when the process dies, so
     a killed run can be resumed at once."""
-    if out.exists() and not out.is_dir():
-        raise SweepError(f"--out {out} exists and is not a directory")
+    _check_is_directory(out)
     created = not out.exists()
     out.mkdir(parents=True, exist_ok=True)
     handle = open(out / LOCK, "a")  # held open (and locked) for the run
