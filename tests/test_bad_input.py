@@ -174,3 +174,11 @@ thrust_d2 = 5.5e-7
     path.write_text(bad)
     with pytest.raises(ValueError, match=r"\[engine.mine\]: field tsfc0_per_h = 0 is outside"):
         load_aircraft(path)
+
+
+def test_unknown_point_field_is_named():
+    from mrc_core.cruise import build_model, conditions, evaluate_at_mach
+
+    model = build_model(conditions())
+    with pytest.raises(ValueError, match=r"fields: unknown point field\(s\) \['range_km'\]"):
+        evaluate_at_mach(model, 0.8, fields=("mach", "range_km"))
