@@ -18,16 +18,19 @@ Two paths, one answer:
   Model solves (the wave-root start model, the ECON start model, the law (d) guess) are passes
   too: done per point they form one long latency chain of divisions.
   MRC uses g = H'/φ = ψ·s + s' (same root, φ > 0; ψ = φ'/φ), free of pow for an integer Lock
-  exponent and with one division per evaluation; the wave-drag root starts from a polynomial
-  model (g linear about the wave-free root plus the wave term with x linear there, its root
-  bracketed from above). LRC (Halley, with the second derivative the evaluation gives anyway)
+  exponent and with one division per evaluation, solved once with wave drag where the point
+  has it (no wave-free solve first): from a polynomial model about the analytic wave-free
+  guess (g linear there plus the wave term with x linear, its root bracketed from above) or a
+  wave-free Newton step from it where wave drag is off there; a pass freezes a point once the
+  quadratic-convergence estimate puts its next step below TOLERANCE/100, and the checks take
+  that step and test it against TOLERANCE (the robust path's criterion). LRC (Halley, with the second derivative the evaluation gives anyway)
   and ECON (Newton) use φ(M)/φ(M_MRC) by a vectorisable series; LRC starts from the quadratic
   model about MRC, ECON from a cubic model of H'/φ(M_MRC) through MRC and the last LRC
   iterate (value and slope), solved for each cost ratio by a few model Newton passes. The
   bracket-end values at M_HI are evaluated once per point and shared by LRC and every ECON.
   Each point is then checked against what the robust path would do: converged (a step ≤
   TOLERANCE), root inside the robust path's bracket (for the wave root: above the onset or lo,
-  below the wave-free root or M_HI), the bracket ends' residual signs clear of rounding, and no
+  below the wave-free root (g_free < 0 there) or M_HI; see `_mrc_block`), the bracket ends' residual signs clear of rounding, and no
   unusual case (Prandtl–Glauert, non-integer m, free root beyond M_HI without wave drag, CI lost
   in rounding, ...). Where the residual at M_HI clearly keeps the sign it has at MRC, the fast
   path itself reports LRC or ECON as not converged (NaN, as the robust path's bracket check
@@ -255,9 +258,8 @@ def _kernel(fields, law, wave, ratios, size, what, mach, ok, iters):
 # ---------------------------------------------------------------------------------------------
 
 _B = 128
-_FREE_STEPS = 4
 _MODEL_STEPS = 5
-_WAVE_STEPS = 6
+_MRC_STEPS = 8
 _LRC_STEPS = 6
 _ECON_MODEL_STEPS = 4
 _ECON_STEPS = 8
@@ -319,7 +321,7 @@ _IL = {"inline": "always", "error_model": "numpy", "fastmath": _FLAGS}
     _ALM,
     _CM,
     _LEN,
-    _X1S,
+    _DPREV,
     _CR,
     _B3,
     _C3,
@@ -340,8 +342,10 @@ def _lock_pow(xp, m):
 
 
 @njit(**_IL)
-def _gfree(mach, cd0, kck, kik, nn, shift):
-    """Wave-free g = ψ·s + s' and g' (one division)."""
+def _gsplit(mach, cd0, kck, kik, c0, ek, fsk, z, m, nn, shift):
+    """The wave-free and wave parts of g = ψ·s + s' at one Mach (one division): gf, gf', gw,
+    gw' (the wave parts are 0 where x ≤ 0), x, x', the free and full scales |ψ·s| + |s'|, and
+    z·m·x^(m−1)·x'·M, a lower bound of gw at any faster Mach (see `_mrc_block`)."""
     ms = mach + shift
     r = 1.0 / (mach * ms)
     inv = ms * r
@@ -351,7 +355,25 @@ def _gfree(mach, cd0, kck, kik, nn, shift):
     s1 = cd0 - kck * inv2 - 3.0 * kik * inv2 * inv2
     s2 = 2.0 * kck * inv2 * inv + 12.0 * kik * inv2 * inv2 * inv
     psi = nn * q
-    return psi * s + s1, -psi * q * s + psi * s1 + s2
+    gf = psi * s + s1
+    gf1 = -psi * q * s + psi * s1 + s2
+    x = mach - c0 + ek * inv2 + fsk * inv
+    x1 = 1.0 - 2.0 * ek * inv2 * inv - fsk * inv2
+    x2 = 6.0 * ek * inv2 * inv2 + 2.0 * fsk * inv2 * inv
+    on = x > 0.0
+    xp = x if on else 0.0
+    zw = z if on else 0.0
+    pm2, pm1 = _lock_pow(xp, m)
+    zm = zw * m
+    ds = zw * pm1 * xp * mach
+    bound = zm * pm1 * x1 * mach
+    ds1 = zw * pm1 * xp + bound
+    ds2 = zm * ((m - 1.0) * pm2 * x1 * x1 * mach + pm1 * x2 * mach + 2.0 * pm1 * x1)
+    gw = psi * ds + ds1
+    gw1 = -psi * q * ds + psi * ds1 + ds2
+    free_scale = abs(psi * s) + abs(s1)
+    full_scale = abs(psi * (s + ds)) + abs(s1 + ds1)
+    return gf, gf1, gw, gw1, x, x1, free_scale, full_scale, bound
 
 
 @njit(**_IL)
@@ -427,28 +449,6 @@ def _load(src, dst, i0, nb):
 
 
 @njit(**_IL)
-def _free_pass(sc, nb, it, shift):
-    """One wave-free Newton step on every live point (itc 0) of the block: the number of
-    points still live after it."""
-    mm, itc, g1f = sc[_M], sc[_ITC], sc[_G1F]
-    cd0, kck, kik, nn = sc[_CD0], sc[_KCK], sc[_KIK], sc[_NN]
-    pending = 0
-    for j in range(nb):
-        x = mm[j]
-        g, g1 = _gfree(x, cd0[j], kck[j], kik[j], nn[j], shift)
-        d = g / g1
-        live = itc[j] == 0.0
-        conv = abs(d) <= TOLERANCE
-        # blends, not conditional stores (those become slow masked stores)
-        lf = 1.0 if live else 0.0
-        mm[j] = x - d * lf
-        g1f[j] = g1f[j] * (1.0 - lf) + g1 * lf  # exact: g1 while live, then kept
-        itc[j] = itc[j] + it * (1.0 if (live and conv) else 0.0)
-        pending += 1 if (live and not conv) else 0
-    return pending
-
-
-@njit(**_IL)
 def _compact(state, nb, idx, cnt):
     """The live points (state 0) of the block (cnt < 0) or of idx[:cnt], into idx: their count."""
     out = 0
@@ -467,34 +467,40 @@ def _compact(state, nb, idx, cnt):
 
 
 @njit(**_IL)
-def _wave_step(j, it, shift, mm, itw, cd0, kck, kik, c0, ek, fsk, z, lm, nn):
+def _mrc_step(j, it, shift, mm, itw, dprev, rows):
+    cd0, kck, kik, c0, ek, fsk, z, lm, nn, ww = rows
     x = mm[j]
     g, g1, _, _, _, _, _, _ = _geval(
-        x, 1.0, cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
+        x, ww[j], cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
     )
     d = g / g1
     live = itw[j] == 0.0
-    conv = abs(d) <= TOLERANCE
-    mm[j] = x - d * (1.0 if live else 0.0)
-    itw[j] = itw[j] + it * (1.0 if (live and conv) else 0.0)
-    return 1 if (live and not conv) else 0
+    # done once the next step, C·d² with C = |d|/d_prev² (quadratic convergence), is predicted
+    # below TOLERANCE/100: `_mrc_block`'s checks take that step and test it against TOLERANCE
+    ad = abs(d)
+    dp = dprev[j]
+    conv = (ad <= TOLERANCE) | ((ad <= 1e-6) & (ad * ad * ad <= 1e-2 * TOLERANCE * dp * dp))
+    lf = 1.0 if live else 0.0
+    mm[j] = x - d * lf
+    dprev[j] = dp * (1.0 - lf) + ad * lf
+    itw[j] = itw[j] + it * (1.0 if (live & conv) else 0.0)
+    return 1 if (live & (not conv)) else 0
 
 
 @njit(**_IL)
-def _wave_pass(sc, nb, it, shift, idx, cnt):
-    """One Newton step with wave drag on the live points (itw 0): the block (cnt < 0) or the
-    compacted idx[:cnt]. Returns how many are still live."""
-    mm, itw = sc[_M], sc[_ITW]
-    cd0, kck, kik, c0, ek = sc[_CD0], sc[_KCK], sc[_KIK], sc[_C0], sc[_EK]
-    fsk, z, lm, nn = sc[_FSK], sc[_Z], sc[_LM], sc[_NN]
+def _mrc_pass(sc, nb, it, shift, idx, cnt):
+    """One Newton step on g (wave drag where the point has it and x > 0) on the live points
+    (itw 0): the block (cnt < 0) or the compacted idx[:cnt]. Returns how many are still live."""
+    mm, itw, dprev = sc[_M], sc[_ITW], sc[_DPREV]
+    rows = (sc[_CD0], sc[_KCK], sc[_KIK], sc[_C0], sc[_EK], sc[_FSK], sc[_Z], sc[_LM], sc[_NN])
+    rows = rows + (sc[_W],)
     pending = 0
     if cnt < 0:
         for j in range(nb):
-            pending += _wave_step(j, it, shift, mm, itw, cd0, kck, kik, c0, ek, fsk, z, lm, nn)
+            pending += _mrc_step(j, it, shift, mm, itw, dprev, rows)
     else:
         for t in range(cnt):
-            j = idx[t]
-            pending += _wave_step(j, it, shift, mm, itw, cd0, kck, kik, c0, ek, fsk, z, lm, nn)
+            pending += _mrc_step(idx[t], it, shift, mm, itw, dprev, rows)
     return pending
 
 
@@ -527,7 +533,7 @@ def _lrc_step(j, it, shift, use_rho, mm, itl, target, ibase, ml, vl, al, rows):
 
 @njit(**_IL)
 def _lrc_pass(sc, nb, it, shift, use_rho, idx, cnt):
-    """One LRC step (as `_wave_pass`, state itl)."""
+    """One LRC step (as `_mrc_pass`, state itl)."""
     mm, itl, target, ibase = sc[_M], sc[_ITL], sc[_TARGET], sc[_IBASE]
     ml, vl, al = sc[_ML], sc[_VL], sc[_AL]
     rows = (sc[_CD0], sc[_KCK], sc[_KIK], sc[_C0], sc[_EK], sc[_FSK], sc[_Z], sc[_LM], sc[_NN])
@@ -562,7 +568,7 @@ def _econ_step(j, it, shift, use_rho, mm, itl, cc, ibase, rows):
 
 @njit(**_IL)
 def _econ_pass(sc, nb, it, shift, use_rho, idx, cnt):
-    """One ECON Newton step (as `_wave_pass`, state itl)."""
+    """One ECON Newton step (as `_mrc_pass`, state itl)."""
     mm, itl, cc, ibase = sc[_M], sc[_ITL], sc[_CC], sc[_IBASE]
     rows = (sc[_CD0], sc[_KCK], sc[_KIK], sc[_C0], sc[_EK], sc[_FSK], sc[_Z], sc[_LM], sc[_NN])
     rows = rows + (sc[_W],)
@@ -579,156 +585,158 @@ def _econ_pass(sc, nb, it, shift, use_rho, idx, cnt):
 
 @njit(**_IL)
 def _mrc_block(sc, nb, law, shift, use_rho, idx):
-    """MRC of the block's points (rows loaded): row _M, _ST (1 verified), _ITC, _WHY."""
+    """MRC of the block's points (rows loaded): row _M, _ST (1 verified), _ITC, _WHY.
+
+    One Newton solve of g with wave drag (where the point has it) from a model start, then
+    checks that the robust path (wave-free root F first, then the wave root below it) gives
+    this root: a root R with x(R) < 0 is F; one with x(R) > 0, x'(R) > 0 (x' grows with M for
+    e, f ≥ 0) and g_free(R) < 0 lies below F where x(F) > x(R) > 0, so the robust path takes
+    the wave branch, and g_wave(F) ≥ z·m·x(R)^(m−1)·x'(R)·R > 0 closes its bracket from above
+    (or g_wave(M_HI) > 0 where F lies beyond M_HI); the onset and lower-end checks are those
+    of the robust bracket."""
     kk, cd0, ki, kc, pg, c0, ee = sc[_K], sc[_CD0], sc[_KI], sc[_KC], sc[_PG], sc[_C0], sc[_E]
     kck, kik, ek, fsk, lm, nn, ww = sc[_KCK], sc[_KIK], sc[_EK], sc[_FSK], sc[_LM], sc[_NN], sc[_W]
-    z = sc[_Z]
-    lo, mm, itc, st, g1f, gf, start = (
-        sc[_LO],
-        sc[_M],
-        sc[_ITC],
-        sc[_ST],
-        sc[_G1F],
-        sc[_GF],
+    z, lo, mm, itc, st, why = sc[_Z], sc[_LO], sc[_M], sc[_ITC], sc[_ST], sc[_WHY]
+    itw, glo_f, glo_w, xlo, dprev = sc[_ITW], sc[_G1F], sc[_GLO], sc[_XLO], sc[_DPREV]
+    ghi_f, shi_f, top_hi = sc[_GF], sc[_G1S], sc[_TOP]
+    anchor, u_row, bw_row, al_row, c_row, len_row = (
         sc[_START],
-    )
-    itw, top, glo, xlo, why = sc[_ITW], sc[_TOP], sc[_GLO], sc[_XLO], sc[_WHY]
-    g1s = sc[_G1S]
-    u_row, bw_row, al_row, c_row, len_row, x1s_row = (
         sc[_U],
         sc[_BW],
         sc[_ALM],
         sc[_CM],
         sc[_LEN],
-        sc[_X1S],
     )
-    # ---- parameters, analytic wave-free guess
+    # ---- parameters; the analytic wave-free guess (A4; A9 with one pass of the local exponent
+    # n·M/(1+M) of (1+M)^n), the anchor of the start model
+    r3 = math.sqrt(math.sqrt(3.0))
     for j in range(nb):
         k = kk[j]
         md = math.sqrt(k * math.sqrt(ki[j] / cd0[j]))
         lo[j] = 0.5 * md
-        n = nn[j]
-        if law == 2:
-            guess = math.sqrt(math.sqrt((3.0 - n) / (1.0 + n))) * md
-        else:
-            guess = math.sqrt(math.sqrt(3.0)) * md
-        mm[j] = guess
+        anchor[j] = r3 * md
         m = lm[j]
-        m_ok = m == 2.0 or m == 3.0 or m == 4.0 or m == 5.0 or m == 6.0
-        good = pg[j] == 0.0 and m_ok and cd0[j] > 0.0 and ki[j] > 0.0 and k > 0.0
+        m_ok = (m == 2.0) | (m == 3.0) | (m == 4.0) | (m == 5.0) | (m == 6.0)
+        good = (pg[j] == 0.0) & m_ok & (cd0[j] > 0.0) & (ki[j] > 0.0) & (k > 0.0)
+        good = good & (ee[j] >= 0.0) & (fsk[j] >= 0.0) & (nn[j] >= 0.0)
         st[j] = 1.0 if good else 0.0
-        itc[j] = 0.0 if good else -1.0
-        g1f[j] = 0.0
+        why[j] = 0.0 if good else 1.0
         kck[j] = kc[j] * k
         kik[j] = ki[j] * k * k
         ek[j] = ee[j] * k
-        nn[j] = n if use_rho else 0.0
-    if law == 3:  # A9 with the local exponent n·M/(1+M) of (1+M)^n, three times, as passes
-        for _ in range(3):
-            for j in range(nb):
-                g = mm[j]
-                n = nn[j]
-                ratio = (3.0 * (1.0 + g) - n * g) / ((1.0 + g) + n * g)
-                mm[j] = math.sqrt(math.sqrt(ratio)) * (2.0 * lo[j])
-    for it in range(1, _FREE_STEPS + 1):
-        if _free_pass(sc, nb, float(it), shift) == 0:
-            break
-    any_wave = False
+    if law == 2:
+        for j in range(nb):
+            n = nn[j]
+            anchor[j] = math.sqrt(math.sqrt((3.0 - n) / (1.0 + n))) * 2.0 * lo[j]
+    elif law == 3:
+        for j in range(nb):
+            n = nn[j]
+            g = anchor[j]
+            ratio = (3.0 * (1.0 + g) - n * g) / ((1.0 + g) + n * g)
+            anchor[j] = math.sqrt(math.sqrt(ratio)) * 2.0 * lo[j]
     for j in range(nb):
-        g_lo, _ = _gfree(lo[j], cd0[j], kck[j], kik[j], nn[j], shift)
-        g_hi, g1_hi = _gfree(M_HI, cd0[j], kck[j], kik[j], nn[j], shift)
-        x = mm[j]
-        ix = 1.0 / x
-        xb = x - c0[j] + (ek[j] * ix + fsk[j]) * ix
-        free_ok = itc[j] > 0.0 and x > lo[j] and x < M_HI and g_lo < 0.0 and g_hi > 0.0
+        anchor[j] = min(anchor[j], M_HI)
+        nn[j] = nn[j] if use_rho else 0.0
+    # ---- the robust brackets' ends (lo, M_HI) and the start: the wave model where wave drag
+    # is on at the anchor (W·u^p + a·u = c, as below), else a wave-free Newton step
+    for j in range(nb):
+        gfl, _, gwl, _, xl, _, _, full_l, _ = _gsplit(
+            lo[j], cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
+        )
         has_wave = ww[j] > 0.0
-        beyond = g_lo < 0.0 and g_hi < 0.0 and has_wave
-        s_free = 1.0 if (not has_wave or xb < -1e-12) else (2.0 if xb > 1e-12 else 0.0)
-        s_new = s_free if free_ok else (2.0 if beyond else 0.0)
-        st[j] = s_new if st[j] == 1.0 else 0.0
-        why[j] = 1.0 if st[j] == 0.0 else 0.0
-        start[j] = x if free_ok else M_HI
-        gf[j] = 0.0 if free_ok else g_hi
-        g1s[j] = g1f[j] if free_ok else g1_hi
-        itc[j] = itc[j] * (1.0 if free_ok else 0.0)
-        itw[j] = 0.0 if st[j] == 2.0 else -1.0
-        any_wave |= st[j] == 2.0
-    if any_wave:
+        glo_f[j] = gfl
+        glo_w[j] = (gfl + (gwl if has_wave else 0.0)) + _MARGIN * full_l
+        xlo[j] = xl
+        gfh, _, gwh, _, _, _, free_h, full_h, _ = _gsplit(
+            M_HI, cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
+        )
+        ghi_f[j] = gfh
+        shi_f[j] = free_h
+        top_hi[j] = gfh + gwh - _MARGIN * full_h
+        a = anchor[j]
+        gf, gf1, gw, _, xa, x1a, _, _, _ = _gsplit(
+            a, cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
+        )
+        mm[j] = a - gf / gf1
+        # the model: g ≈ gf + gf'·(M − a) + gw·u^p with x linear, u = x/x(a), p = m − 1
+        al = gf1 * xa / x1a
+        c = al - gf
+        regular = has_wave & (xa > 0.0) & (x1a > 0.0) & (gw > 0.0) & (al > 0.0) & (c > 0.0)
+        p = lm[j] - 1.0
+        y = min(c / gw, 1.0) if regular else 1.0
+        # an upper bound of y^(1/p) (y <= 1): y, √y, y^(1/4), y^(1/4), y^(1/8)
+        r2 = math.sqrt(y)
+        r4 = math.sqrt(r2)
+        up = y if p == 1.0 else (r2 if p == 2.0 else (r4 if p <= 4.0 else math.sqrt(r4)))
+        u_row[j] = min(up, c / al) if regular else -1.0
+        bw_row[j] = gw if regular else 0.0
+        al_row[j] = al if regular else 1.0
+        c_row[j] = c if regular else 1.0
+        len_row[j] = xa / x1a if regular else 0.0
+        # no wave drag and no root below M_HI: the robust path reports not converged
+        none = (not has_wave) & (gfl < 0.0) & (gfh < -_MARGIN * free_h)
+        itw[j] = 0.0 if ((st[j] == 1.0) & (not none)) else -1.0
+        dprev[j] = 0.0
+    for _ in range(_MODEL_STEPS):  # passes: the steps of one point form a latency chain
         for j in range(nb):
-            s0 = start[j]
-            g, _, s, s1, psi, xs, x1s, _ = _geval(
-                s0, 1.0, cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
-            )
-            bw = g - gf[j]
-            al = g1s[j] * xs / x1s
-            top[j] = g - _MARGIN * (abs(psi * s) + abs(s1))
-            # start model: W·u^p + a·u = c, its root u in (0, 1] by Newton from above
+            u = u_row[j]
             p = lm[j] - 1.0
-            c = al - gf[j]
-            wpt = st[j] == 2.0
-            regular = wpt and bw > 0.0 and al > 0.0 and c > 0.0
-            y = c / bw if regular else 1.0
-            y = min(y, 1.0)
-            # an upper bound of y^(1/p) (y <= 1): y, √y, y^(1/4), y^(1/4), y^(1/8)
-            r2 = math.sqrt(y)
-            r4 = math.sqrt(r2)
-            up = y if p == 1.0 else (r2 if p == 2.0 else (r4 if p <= 4.0 else math.sqrt(r4)))
-            u_row[j] = min(up, c / al) if regular else 1.0
-            bw_row[j] = bw if regular else 0.0
-            al_row[j] = al if regular else 1.0
-            c_row[j] = c if regular else 1.0
-            len_row[j] = xs / x1s
-            x1s_row[j] = x1s
-            gl, _, sl, s1l, psil, xl, _, _ = _geval(
-                lo[j], 1.0, cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
+            uu = u * u
+            up1 = (
+                1.0
+                if p == 1.0
+                else (u if p == 2.0 else (uu if p == 3.0 else uu * (u if p == 4.0 else uu)))
             )
-            glo[j] = gl + _MARGIN * (abs(psil * sl) + abs(s1l))
-            xlo[j] = xl
-        for _ in range(_MODEL_STEPS):  # passes: the steps of one point form a latency chain
-            for j in range(nb):
-                u = u_row[j]
-                p = lm[j] - 1.0
-                uu = u * u
-                up1 = (
-                    1.0
-                    if p == 1.0
-                    else (u if p == 2.0 else (uu if p == 3.0 else uu * (u if p == 4.0 else uu)))
-                )
-                bw = bw_row[j]
-                al = al_row[j]
-                u_row[j] = u - (bw * up1 * u + al * u - c_row[j]) / (p * bw * up1 + al)
-        for j in range(nb):
-            s0 = start[j]
-            length = len_row[j]
-            u = min(max(u_row[j], 0.0), 1.0)
-            m0 = s0 - length * (1.0 - u)
-            ok0 = m0 > lo[j] and m0 < s0 and x1s_row[j] > 0.0
-            mm[j] = m0 if (ok0 and st[j] == 2.0) else s0
-        cnt = -1
-        for it in range(1, _WAVE_STEPS + 1):
-            pending = _wave_pass(sc, nb, float(it), shift, idx, cnt)
-            if pending == 0:
-                break
-            if _SPARSE * pending <= nb:  # few points left: step only those
-                cnt = _compact(itw, nb, idx, cnt)
-        for j in range(nb):
-            x = mm[j]
-            ix = 1.0 / x
-            xb = x - c0[j] + (ek[j] * ix + fsk[j]) * ix
-            disc = max(4.0 * c0[j] * c0[j] - 12.0 * fsk[j], 0.0)
-            m_star = (2.0 * c0[j] + math.sqrt(disc)) / 6.0
-            cubic = ((m_star - c0[j]) * m_star + fsk[j]) * m_star + ek[j]
-            dips = m_star < start[j] and cubic < 0.0
-            onset_above_lo = dips and (lo[j] < m_star or xlo[j] < 0.0)
-            above_low_end = (xb > 1e-12 and x > m_star) if onset_above_lo else True
-            low_sign = True if onset_above_lo else glo[j] < 0.0
-            good = itw[j] > 0.0 and x > lo[j] and x < start[j]
-            good = good and above_low_end and low_sign and top[j] > 0.0
-            wave_pt = st[j] == 2.0
-            wf = 1.0 if wave_pt else 0.0
-            st[j] = st[j] - wf * (2.0 - (1.0 if good else 0.0))
-            why[j] = why[j] + (2.0 if (wave_pt and not good) else 0.0)
-            itc[j] = itc[j] + itw[j] * wf
+            bw = bw_row[j]
+            al = al_row[j]
+            u_row[j] = u - (bw * up1 * u + al * u - c_row[j]) / (p * bw * up1 + al)
+    for j in range(nb):
+        a = anchor[j]
+        m0 = a - len_row[j] * (1.0 - min(max(u_row[j], 0.0), 1.0))
+        use_model = (u_row[j] >= 0.0) & (bw_row[j] > 0.0) & (m0 > lo[j]) & (m0 < a)
+        mm[j] = m0 if use_model else mm[j]
+    cnt = -1
+    for it in range(1, _MRC_STEPS + 1):
+        pending = _mrc_pass(sc, nb, float(it), shift, idx, cnt)
+        if pending == 0:
+            break
+        if _SPARSE * pending <= nb:  # few points left: step only those
+            cnt = _compact(itw, nb, idx, cnt)
+    # ---- checks (see the docstring)
+    for j in range(nb):
+        x = mm[j]
+        gf, gf1, gw, gw1, xr, x1r, free_r, full_r, bound = _gsplit(
+            x, cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
+        )
+        has_wave = ww[j] > 0.0
+        # the last Newton step (the passes freeze a point once it is predicted ≤ TOLERANCE)
+        d = (gf + gw) / (gf1 + gw1) if has_wave else gf / gf1
+        conv = (itw[j] > 0.0) & (abs(d) <= TOLERANCE)
+        mm[j] = x - d
+        inside = conv & (x > lo[j]) & (x < M_HI) & (glo_f[j] < 0.0)
+        free_exists = ghi_f[j] > _MARGIN * shi_f[j]
+        beyond = ghi_f[j] < -_MARGIN * shi_f[j]
+        free_good = inside & free_exists & ((not has_wave) | (xr < -1e-12))
+        none = (not has_wave) & (glo_f[j] < 0.0) & beyond
+        # wave root: below F (or F beyond M_HI), the bracket closed from above
+        below_free = free_exists & (gf < -_MARGIN * free_r) & (bound > _MARGIN * full_r)
+        top = below_free | (beyond & (top_hi[j] > 0.0))
+        disc = max(4.0 * c0[j] * c0[j] - 12.0 * fsk[j], 0.0)
+        m_star = (2.0 * c0[j] + math.sqrt(disc)) / 6.0
+        cubic = ((m_star - c0[j]) * m_star + fsk[j]) * m_star + ek[j]
+        dips = (m_star < x) & (cubic < 0.0)
+        dips_known = (m_star < x) | (cubic >= 0.0)  # robust: m_star < start (> x), cubic < 0
+        onset_above_lo = dips & ((lo[j] < m_star) | (xlo[j] < 0.0))
+        low_sign = onset_above_lo | (glo_w[j] < 0.0)
+        wave_good = has_wave & inside & (xr > 1e-12) & (x1r > 0.0) & top
+        wave_good = wave_good & dips_known & low_sign
+        valid = st[j] == 1.0
+        good = valid & (free_good | wave_good)
+        none = valid & none
+        failed = 0.0 if (good | none | (not valid)) else (2.0 if (has_wave & (xr > 0.0)) else 1.0)
+        why[j] = why[j] + failed
+        st[j] = 1.0 if good else 0.0
+        itc[j] = itw[j] + 1.0 if good else 0.0
 
 
 @njit(parallel=True, **_FJ)
