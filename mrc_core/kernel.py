@@ -7,43 +7,43 @@ Two paths, one answer:
   time in a `numba.prange` loop, calling the `register_jitable` objectives of `objective.py`:
   same roots, same `converged` flags, same iteration counts (`solve_mrc_lrc_econ_robust`).
 - The fast path (`solve_mrc_lrc_econ`, `solve_mrc_lrc_econ_multi`) works on blocks of `_B`
-  points (a `prange` over blocks, the block's parameters and state in rows of one small
-  scratch array). Every Newton step is one pass over the block that evaluates the residual
-  and applies the update in the same vectorised loop (AVX2 on this machine; state updates are
-  blends, never conditional stores, which would become slow masked stores). A point whose step
-  is ≤ TOLERANCE is frozen there (as numpy stops it), so a point's result does not depend on
-  the other points of its block; a stage stops as soon as no point of the block is live, and
-  once at most 1/`_SPARSE` of the block is live, the passes step only those points (a
-  compacted index list), so a few slow points do not cost the whole block further passes.
-  Model solves (the wave-root start model, the ECON start model, the law (d) guess) are passes
-  too: done per point they form one long latency chain of divisions.
-  MRC uses g = H'/φ = ψ·s + s' (same root, φ > 0; ψ = φ'/φ), free of pow for an integer Lock
-  exponent and with one division per evaluation, solved once with wave drag where the point
-  has it (no wave-free solve first): from a polynomial model about the analytic wave-free
-  guess (g linear there plus the wave term with x linear, its root bracketed from above) or a
-  wave-free Newton step from it where wave drag is off there; a pass freezes a point once the
-  quadratic-convergence estimate puts its next step below TOLERANCE/100, and the checks take
-  that step and test it against TOLERANCE (the robust path's criterion). LRC (Halley, with the second derivative the evaluation gives anyway)
-  and ECON (Newton) use φ(M)/φ(M_MRC) by a vectorisable series; LRC starts from the quadratic
-  model about MRC, ECON from a cubic model of H'/φ(M_MRC) through MRC and the last LRC
-  iterate (value and slope), solved for each cost ratio by a few model Newton passes. The
-  bracket-end values at M_HI are evaluated once per point and shared by LRC and every ECON.
-  Each point is then checked against what the robust path would do: converged (a step ≤
-  TOLERANCE), root inside the robust path's bracket (for the wave root: above the onset or lo,
-  below the wave-free root (g_free < 0 there) or M_HI; see `_mrc_block`), the bracket ends' residual signs clear of rounding, and no
-  unusual case (Prandtl–Glauert, non-integer m, free root beyond M_HI without wave drag, CI lost
-  in rounding, ...). Where the residual at M_HI clearly keeps the sign it has at MRC, the fast
-  path itself reports LRC or ECON as not converged (NaN, as the robust path's bracket check
-  would, with the MRC iterations). Points that fail a check are re-solved by the robust path:
-  everything where MRC failed (numpy's iteration counts then), LRC and every ECON from the fast
-  MRC where LRC failed, and only the failing ECON rows otherwise — so MRC never depends on what
-  else is solved, nor LRC and one cost ratio's ECON on the other cost ratios (which is why
-  `solve_mrc_lrc_econ_multi` gives bitwise the single calls' roots). The flags are numpy's and
-  the Mach agrees to ~1e-15 (LRC, whose residual is flat at the root: ~1e-14).
-  Fast-path iteration counts are its own: per stage, the passes until that point's step was
-  ≤ TOLERANCE (usually fewer than numpy's), summed as numpy sums them (LRC and ECON include
-  MRC's); where the robust path solved LRC/ECON from the fast MRC, its count is added to the
-  fast MRC count.
+  points (a `prange` over blocks, the block's parameters and state in rows of one small scratch
+  array). Every Newton step is one pass over the block that evaluates the residual and applies
+  the update in the same vectorised loop (AVX2 on this machine; state updates are blends, never
+  conditional stores, which would become slow masked stores). A point whose step is ≤ TOLERANCE
+  is frozen there (as numpy stops it), so a point's result does not depend on the other points
+  of its block; a stage stops as soon as no point of the block is live, and once at most
+  1/`_SPARSE` of the block is live, the passes step only those points (a compacted index list),
+  so a few slow points do not cost the whole block further passes. Model solves (the wave-root
+  start model, the ECON start model, the law (d) guess) are passes too: done per point they form
+  one long latency chain of divisions. MRC uses g = H'/φ = ψ·s + s' (same root, φ > 0; ψ =
+  φ'/φ), free of pow for an integer Lock exponent and with one division per evaluation, solved
+  once with wave drag where the point has it (no wave-free solve first): from a polynomial model
+  about the analytic wave-free guess (g linear there plus the wave term with x linear, its root
+  bracketed from above) or a wave-free Newton step from it where wave drag is off there; a pass
+  freezes a point once the quadratic-convergence estimate puts its next step below
+  TOLERANCE/100, and the checks take that step and test it against TOLERANCE (the robust path's
+  criterion). LRC (Halley, with the second derivative the evaluation gives anyway) and ECON
+  (Newton) use φ(M)/φ(M_MRC) by a vectorisable series; LRC starts from the quadratic model about
+  MRC, ECON from a cubic model of H'/φ(M_MRC) through MRC and the last LRC iterate (value and
+  slope), solved for each cost ratio by a few model Newton passes. The bracket-end values at
+  M_HI are evaluated once per point and shared by LRC and every ECON. Each point is then checked
+  against what the robust path would do: converged (a step ≤ TOLERANCE), root inside the robust
+  path's bracket (for the wave root: above the onset or lo, below the wave-free root (g_free < 0
+  there) or M_HI; see `_mrc_block`), the bracket ends' residual signs clear of rounding, and no
+  unusual case (Prandtl–Glauert, non-integer m, CI lost in rounding, ...). Where the residual at
+  M_HI clearly keeps the sign it has at the bracket's other end (no wave-free root below M_HI
+  without wave drag; LRC or ECON beyond M_HI), the fast path itself reports MRC, LRC or ECON as
+  not converged (NaN, as the robust path's bracket check would, with the MRC iterations). Points
+  that fail a check are re-solved by the robust path: everything where MRC failed (numpy's
+  iteration counts then), LRC and every ECON from the fast MRC where LRC failed, and only the
+  failing ECON rows otherwise — so MRC never depends on what else is solved, nor LRC and one
+  cost ratio's ECON on the other cost ratios (which is why `solve_mrc_lrc_econ_multi` gives
+  bitwise the single calls' roots). The flags are numpy's and the Mach agrees to ~1e-15 (LRC,
+  whose residual is flat at the root: ~1e-14). Fast-path iteration counts are its own: per
+  stage, the passes until that point's step was ≤ TOLERANCE (usually fewer than numpy's), summed
+  as numpy sums them (LRC and ECON include MRC's); where the robust path solved LRC/ECON from
+  the fast MRC, its count is added to the fast MRC count.
 
 Importing this module raises ImportError when numba is missing (`cruise.resolve_backend`
 falls back to the numpy path then).
