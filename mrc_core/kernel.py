@@ -267,6 +267,7 @@ _SPARSE = 4  # a stage steps only its live points once at most 1/_SPARSE of the 
 _MARGIN = 1e-9
 _LRC_GAP = 1.0 / LRC_SAR_FRACTION - 1.0
 _INV_HI = 1.0 / M_HI
+_PHI_REF = 1.75  # 1 + a typical M_MRC: (1+M)/1.75 stays near 1 for law (d)
 _FLAGS = {"contract"}
 _FJ = {"error_model": "numpy", "cache": True, "nogil": True, "fastmath": _FLAGS}
 _IL = {"inline": "always", "error_model": "numpy", "fastmath": _FLAGS}
@@ -405,6 +406,9 @@ def _geval(mach, wave, cd0, kck, kik, c0, ek, fsk, z, m, nn, shift):
 
 @njit(**_IL)
 def _rho_series(r, nn):
+    """r^nn without pow, for r near 1: log r = 2·atanh(y), y = (r−1)/(r+1), by its series to
+    y^25 (relative error < 1e-17 for |y| ≤ 0.25), exp by a Taylor series of a sixteenth of
+    nn·log r, squared four times."""
     y = (r - 1.0) / (r + 1.0)
     y2 = y * y
     poly = 1.0 / 25.0
@@ -862,7 +866,11 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
                 why[j] = why[j] + (3.0 if (mrc_ok and not good and not beyond) else 0.0)
         if what >= 2:
             iphi, cc = sc[_IPHI], sc[_CC]
-            if use_rho:
+            if law == 3:  # 1/φ(M_MRC) = (1+M)^−n as (1.75/(1+M))^n·1.75^−n, both series near 1
+                for j in range(nb):
+                    n = nn[j]
+                    iphi[j] = _rho_series(_PHI_REF * ibase[j], n) * _rho_series(1.0 / _PHI_REF, n)
+            elif use_rho:
                 for j in range(nb):
                     iphi[j] = ibase[j] ** nn[j]
             else:

@@ -137,7 +137,8 @@ def _input_columns(spec=None) -> dict[str, pa.Column]:
         "wing_area_ft2": AREA_RANGE_FT2,
         "sweep_deg": SWEEP_RANGE_DEG,
     }
-    columns = {"point_id": pa.Column(pl.Int64, pa.Check.ge(0), nullable=False, unique=True)}
+    point_id_checks = [pa.Check.ge(0), _unique_check(pl.col("point_id"), "unique_point_id")]
+    columns = {"point_id": pa.Column(pl.Int64, point_id_checks, nullable=False)}
     for name, (low, high) in ranges.items():
         checks = [pa.Check.in_range(low, high)] + allowed(name)
         columns[name] = pa.Column(pl.Float64, checks, nullable=False)
@@ -188,21 +189,33 @@ def econ_schema(columns=None, spec=None) -> pa.DataFrameSchema:
     return pa.DataFrameSchema(schema, checks=[unique], strict=True, name="sweep_econ")
 
 
-def _unique_point_and_cost_index(cost_indices) -> pa.Check:
-    """No two rows share (point_id, cost_index), for a spec's cost indices: the integer key
-    point_id·C + (position of the cost index in the spec) is one-to-one on valid rows, and
-    counting distinct int64 keys is ~5x faster than pandera's generic multi-column `unique`."""
-    values = [float(ci) for ci in cost_indices]
-    positions = list(range(len(values)))
+def _unique_check(key: pl.Expr, name: str) -> pa.Check:
+    """No two rows share `key`. A sweep writes its rows in key order, so the check first asks
+    whether the keys strictly increase (one O(n) pass, which proves them distinct) and counts
+    distinct keys only when they do not (a frame read back in another order, say)."""
 
     def check(data) -> bool:
-        position = pl.col("cost_index").replace_strict(
-            values, positions, default=None, return_dtype=pl.Int64
-        )
-        key = pl.col("point_id") * len(values) + position
-        return data.lazyframe.select(key.n_unique() == pl.len()).collect().item()
+        keys = data.lazyframe.select(key.alias("key"))
+        k = pl.col("key")
+        increasing = (k.diff().slice(1) > 0).all(ignore_nulls=False) & (k.null_count() == 0)
+        if keys.select(increasing).collect().item():
+            return True
+        return keys.select(k.n_unique() == pl.len()).collect().item()
 
-    return pa.Check(check, name="unique_point_id_and_cost_index")
+    return pa.Check(check, name=name)
+
+
+def _unique_point_and_cost_index(cost_indices) -> pa.Check:
+    """No two rows share (point_id, cost_index), for a spec's cost indices: the integer key
+    point_id·C + (position of the cost index in the spec) is one-to-one on valid rows (an
+    exact int64 key is much faster than pandera's generic multi-column `unique`)."""
+    values = [float(ci) for ci in cost_indices]
+    positions = list(range(len(values)))
+    position = pl.col("cost_index").replace_strict(
+        values, positions, default=None, return_dtype=pl.Int64
+    )
+    key = pl.col("point_id") * len(values) + position
+    return _unique_check(key, "unique_point_id_and_cost_index")
 
 
 def numpy_dtype(column: str):

@@ -140,6 +140,13 @@ def test_layout_manifest_and_schemas(small_sweep):
     for schema in (econ_schema(econ.columns, spec), econ_schema(econ.columns)):
         with pytest.raises(Exception, match="unique|duplicate"):
             schema.validate(repeated)
+    # a repeated point_id fails, in order or not; distinct ids in any order pass
+    ordered = points.sort("point_id")
+    points_schema(points.columns, spec).validate(ordered)
+    points_schema(points.columns, spec).validate(ordered.reverse())
+    for dup in (pl.concat([ordered, ordered.tail(1)]), pl.concat([ordered.tail(1), ordered])):
+        with pytest.raises(Exception, match="unique_point_id"):
+            points_schema(points.columns, spec).validate(dup)
     same_ci = econ.with_columns(pl.lit(econ["cost_index"][0]).alias("cost_index"))
     with pytest.raises(Exception, match="unique_point_id_and_cost_index"):
         econ_schema(econ.columns, spec).validate(same_ci)
