@@ -391,7 +391,7 @@ def _geval(mach, wave, cd0, kck, kik, c0, ek, fsk, z, m, nn, shift):
     x = mach - c0 + ek * inv2 + fsk * inv
     x1 = 1.0 - 2.0 * ek * inv2 * inv - fsk * inv2
     x2 = 6.0 * ek * inv2 * inv2 + 2.0 * fsk * inv2 * inv
-    on = x > 0.0 and wave > 0.0
+    on = (x > 0.0) & (wave > 0.0)
     xp = x if on else 0.0
     zw = z if on else 0.0
     pm2, pm1 = _lock_pow(xp, m)
@@ -521,7 +521,7 @@ def _lrc_step(j, it, shift, use_rho, mm, itl, target, ibase, ml, vl, al, rows):
     f2 = rho * (psi * g + g1)
     d = (rho * s - target[j]) / f1
     corr = 1.0 - 0.5 * d * f2 / f1
-    d = d / corr if (corr > 0.5 and corr < 2.0) else d
+    d = d / corr if ((corr > 0.5) & (corr < 2.0)) else d
     live = itl[j] == 0.0
     conv = abs(d) <= TOLERANCE
     mm[j] = x - d * (1.0 if live else 0.0)
@@ -531,8 +531,8 @@ def _lrc_step(j, it, shift, use_rho, mm, itl, target, ibase, ml, vl, al, rows):
     ml[j] = ml[j] * (1.0 - lf) + x * lf
     vl[j] = vl[j] * (1.0 - lf) + f1 * lf
     al[j] = al[j] * (1.0 - lf) + f2 * lf
-    itl[j] = itl[j] + it * (1.0 if (live and conv) else 0.0)
-    return 1 if (live and not conv) else 0
+    itl[j] = itl[j] + it * (1.0 if (live & conv) else 0.0)
+    return 1 if (live & (not conv)) else 0
 
 
 @njit(**_IL)
@@ -566,8 +566,8 @@ def _econ_step(j, it, shift, use_rho, mm, itl, cc, ibase, rows):
     live = itl[j] == 0.0
     conv = abs(d) <= TOLERANCE
     mm[j] = x - d * (1.0 if live else 0.0)
-    itl[j] = itl[j] + it * (1.0 if (live and conv) else 0.0)
-    return 1 if (live and not conv) else 0
+    itl[j] = itl[j] + it * (1.0 if (live & conv) else 0.0)
+    return 1 if (live & (not conv)) else 0
 
 
 @njit(**_IL)
@@ -854,16 +854,16 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
                 x = mm[j]
                 mrc_ok = st[j] == 1.0
                 gap_hi = rho_hi[j] * s_hi[j] - target[j]
-                good = mrc_ok and itl[j] > 0.0 and x > m_mrc[j]
-                good = good and x < M_HI and gap_hi > _MARGIN * target[j]
+                good = mrc_ok & (itl[j] > 0.0) & (x > m_mrc[j])
+                good = good & (x < M_HI) & (gap_hi > _MARGIN * target[j])
                 # LRC beyond M_HI: no sign change in the robust bracket [M_MRC, M_HI]
-                beyond = mrc_ok and gap_hi < -_MARGIN * target[j]
+                beyond = mrc_ok & (gap_hi < -_MARGIN * target[j])
                 mach[1, i0 + j] = x if good else math.nan
                 ok[1, i0 + j] = good
                 iters[1, i0 + j] = np.int64(itc[j] + (itl[j] if good else 0.0))
                 # ECON start model state: 1 from the LRC point, 2 linear, 0 no ECON fast
                 lst[j] = 1.0 if good else (2.0 if beyond else 0.0)
-                why[j] = why[j] + (3.0 if (mrc_ok and not good and not beyond) else 0.0)
+                why[j] = why[j] + (3.0 if (mrc_ok & (not good) & (not beyond)) else 0.0)
         if what >= 2:
             iphi, cc = sc[_IPHI], sc[_CC]
             if law == 3:  # 1/φ(M_MRC) = (1+M)^−n as (1.75/(1+M))^n·1.75^−n, both series near 1
@@ -888,7 +888,7 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
                     # model of H'/φ_MRC about MRC: a·δ + b·δ² + c·δ³ through the LRC point
                     # (value and slope at the last Mach the LRC solve evaluated)
                     dl = ml_r[j] - x0
-                    use_l = lst[j] == 1.0 and dl > 0.0
+                    use_l = (lst[j] == 1.0) & (dl > 0.0)
                     dl = dl if use_l else 1.0
                     r1 = (vl_r[j] - a * dl) / (dl * dl)  # b + c·dl
                     r2 = (al_r[j] - a) / dl  # 2b + 3c·dl
@@ -912,7 +912,7 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
                     x0 = m_mrc[j]
                     guess = min(x0 + del_row[j], M_HI)
                     mm[j] = guess if guess > x0 else min(1.02 * x0, M_HI)
-                    active = lst[j] != 0.0 and crow[j] != 0.0
+                    active = (lst[j] != 0.0) & (crow[j] != 0.0)
                     itl[j] = 0.0 if active else -1.0
                 cnt = -1
                 for it in range(1, _ECON_STEPS + 1):
@@ -935,19 +935,19 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
                     at_mrc = crj == 0.0
                     clear = cc[j] / (x0 * x0) > _MARGIN * scale[j]
                     excess_hi = slope_hi - ci_hi
-                    good = itl[j] > 0.0 and x > x0 and x < M_HI and clear
-                    good = good and excess_hi > _MARGIN * max(abs(slope_hi), ci_hi)
-                    beyond = clear and excess_hi < -_MARGIN * max(abs(slope_hi), ci_hi)
-                    good = mrc_ok and (at_mrc or good)
-                    nonconv = mrc_ok and not at_mrc and beyond
+                    good = (itl[j] > 0.0) & (x > x0) & (x < M_HI) & clear
+                    good = good & (excess_hi > _MARGIN * max(abs(slope_hi), ci_hi))
+                    beyond = clear & (excess_hi < -_MARGIN * max(abs(slope_hi), ci_hi))
+                    good = mrc_ok & (at_mrc | good)
+                    nonconv = mrc_ok & (not at_mrc) & beyond
                     mach[row, i0 + j] = (x0 if at_mrc else x) if good else math.nan
                     ok[row, i0 + j] = good
                     iters[row, i0 + j] = np.int64(
-                        itc[j] + (0.0 if (at_mrc or not good) else itl[j])
+                        itc[j] + (0.0 if (at_mrc | (not good)) else itl[j])
                     )
-                    econ_fail[r, i0 + j] = mrc_ok and not good and not nonconv
+                    econ_fail[r, i0 + j] = mrc_ok & (not good) & (not nonconv)
         for j in range(nb):
-            stage[i0 + j] = np.int8(0.0 if st[j] == 1.0 and why[j] == 0.0 else why[j])
+            stage[i0 + j] = np.int8(0.0 if ((st[j] == 1.0) & (why[j] == 0.0)) else why[j])
 
 
 @njit(parallel=True, **_JIT)
