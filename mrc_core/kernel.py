@@ -288,12 +288,12 @@ _IL = {"inline": "always", "error_model": "numpy", "fastmath": _FLAGS}
     _M,
     _ITC,
     _ST,
-    _G1F,
-    _GF,
-    _START,
+    _GLO_FREE,
+    _GHI_FREE,
+    _ANCHOR,
     _ITW,
-    _TOP,
-    _GLO,
+    _TOP_HI,
+    _GLO_WAVE,
     _XLO,
     _WHY,
     _MMRC,
@@ -316,7 +316,7 @@ _IL = {"inline": "always", "error_model": "numpy", "fastmath": _FLAGS}
     _PG,
     _KC,
     _E,
-    _G1S,
+    _SCALE_HI,
     _U,
     _BW,
     _ALM,
@@ -597,14 +597,17 @@ def _mrc_block(sc, nb, law, shift, use_rho, idx):
     e, f ≥ 0) and g_free(R) < 0 lies below F where x(F) > x(R) > 0, so the robust path takes
     the wave branch, and g_wave(F) ≥ z·m·x(R)^(m−1)·x'(R)·R > 0 closes its bracket from above
     (or g_wave(M_HI) > 0 where F lies beyond M_HI); the onset and lower-end checks are those
-    of the robust bracket."""
+    of the robust bracket. Like the robust path's bracketed Newton, the checks take g_free to
+    change sign once on [lo, M_HI] and g_wave once in the robust wave bracket. A point without
+    wave drag whose g_free < 0 at both ends is reported not converged without a solve (the
+    robust path's bracket check fails there)."""
     kk, cd0, ki, kc, pg, c0, ee = sc[_K], sc[_CD0], sc[_KI], sc[_KC], sc[_PG], sc[_C0], sc[_E]
     kck, kik, ek, fsk, lm, nn, ww = sc[_KCK], sc[_KIK], sc[_EK], sc[_FSK], sc[_LM], sc[_NN], sc[_W]
     z, lo, mm, itc, st, why = sc[_Z], sc[_LO], sc[_M], sc[_ITC], sc[_ST], sc[_WHY]
-    itw, glo_f, glo_w, xlo, dprev = sc[_ITW], sc[_G1F], sc[_GLO], sc[_XLO], sc[_DPREV]
-    ghi_f, shi_f, top_hi = sc[_GF], sc[_G1S], sc[_TOP]
+    itw, glo_f, glo_w, xlo, dprev = sc[_ITW], sc[_GLO_FREE], sc[_GLO_WAVE], sc[_XLO], sc[_DPREV]
+    ghi_f, shi_f, top_hi = sc[_GHI_FREE], sc[_SCALE_HI], sc[_TOP_HI]
     anchor, u_row, bw_row, al_row, c_row, len_row = (
-        sc[_START],
+        sc[_ANCHOR],
         sc[_U],
         sc[_BW],
         sc[_ALM],
