@@ -81,7 +81,8 @@ def register(subparsers) -> None:
         type=_positive_int,
         default=None,
         metavar="ROWS",
-        help="design points per part file (default: the spec's chunk_size or 196608)",
+        help="design points per part file (default: the spec's chunk_size, or 393216 or fewer "
+        "to fit the memory)",
     )
     sweep.add_argument("--backend", choices=BACKENDS, default="auto", help="solver backend")
     sweep.add_argument(

@@ -50,16 +50,19 @@ from .spec import Spec, SpecError, estimate_bytes, load_spec
 
 FORMAT = "mrc-sweep"
 FORMAT_VERSION = 1
-DEFAULT_CHUNK_SIZE = 196_608
-# Memory per design point of the chunks in flight (in-process: one computing while the previous
-# one is written; with two Dask workers, one chunk each), measured with every output column on
-# 262,144-point chunks: RSS ≈ 0.35 GB + points · (MEMORY_PER_POINT + MEMORY_PER_POINT_PER_CI ·
-# CIs) in-process (1.1 GB with 3 cost indices, 2.1 GB with 10), about 0.6 GB more with two
-# workers (their own interpreters and kernels). Chunks are DEFAULT_CHUNK_SIZE points, or fewer
-# to keep that part within MEMORY_PER_CHUNK, so peak RSS stays under 2 GB either way.
-MEMORY_PER_POINT = 1700
-MEMORY_PER_POINT_PER_CI = 550
-MEMORY_PER_CHUNK = 1_000_000_000
+DEFAULT_CHUNK_SIZE = 393_216  # the most points per chunk unless asked; fewer to fit the memory
+# Memory of the chunks in flight (in-process: one computing while the previous one is written;
+# with two Dask workers, one chunk each), per design point: BYTES_PER_HELD_VALUE times the
+# values held per point, VALUES_HELD_PER_POINT (inputs, model terms, kernel rows) plus the kept
+# output columns and cost indices × kept ECON columns. Fitted to peak RSS on 196,608-point
+# chunks with 3 cost indices, in-process, ≈ 0.35 GB of interpreter and libraries aside:
+# 1.11 GB with every column (60 + 3 × 20 values), 0.55 GB keeping four (3 + 3 × 1); it
+# overestimates the 1.63 GB measured with 10 cost indices. Chunks are DEFAULT_CHUNK_SIZE points
+# or fewer, to keep that part within MEMORY_PER_CHUNK (every column, 3 cost indices: ≈ 197,000
+# points), so peak RSS stays under 2 GB either way (two workers add ≈ 0.6 GB).
+BYTES_PER_HELD_VALUE = 26
+VALUES_HELD_PER_POINT = 36
+MEMORY_PER_CHUNK = 800_000_000
 MANIFEST = "manifest.json"
 LOCK = ".mrc-sweep.lock"  # held (flock) by the running driver; ignored when DIR is checked
 POINTS_DIR = "points"
@@ -472,6 +475,13 @@ def _check_is_directory(out: Path) -> None:
         raise SweepError(f"--out {out} exists and is not a directory")
 
 
+def memory_per_point(spec: Spec) -> int:
+    """Bytes of memory per design point of a chunk in flight (see BYTES_PER_HELD_VALUE)."""
+    econ_values = len(spec.cost_index) * len(spec.econ_columns)
+    held = VALUES_HELD_PER_POINT + len(spec.point_columns) + econ_values
+    return BYTES_PER_HELD_VALUE * held
+
+
 def prepare(spec: Spec, out, chunk_size=None, backend="auto", force=False):
     """Check DIR and the disk, create or reopen the manifest. Returns (plan, manifest, done)."""
     resolve_backend(backend)  # ValueError for an unknown backend
@@ -505,7 +515,7 @@ def prepare(spec: Spec, out, chunk_size=None, backend="auto", force=False):
                 f"{out} was started with chunk size {size}; resume it with that chunk size "
                 f"(or leave --chunk-size out), not {asked}"
             )
-    per_point = MEMORY_PER_POINT + MEMORY_PER_POINT_PER_CI * len(spec.cost_index)
+    per_point = memory_per_point(spec)
     largest = max(1, MEMORY_PER_CHUNK // per_point)
     if size > largest:
         if chunk_size or spec.chunk_size or not fresh:
