@@ -738,23 +738,25 @@ def _chart_thrust(model: str) -> dict:
             ],
         },
     }
-    top = {
-        **_source("top"),
-        "mark": {"type": "point", "filled": True, "size": 90, "color": "black"},
-        "encoding": {
-            "x": _q("mach"),
-            "y": _q("drag_lb"),
-            "tooltip": [
-                _tip("point", kind="nominal"),
-                _tip("mach", fmt=".4f"),
-                _tip("drag_lb", "drag lb", ",.0f"),
-            ],
-        },
-    }
+    top = _operating_dots("top", _q("mach"), _q("drag_lb"), 90, _tip("drag_lb", "drag lb", ",.0f"))
     return {
         "title": f"Thrust available (MCT) and drag ({model})",
         **CHART_SIZE,
         "layer": [lines, _MMO_LAYER, top],
+    }
+
+
+def _operating_dots(source: str, x: dict, y: dict, size: int, value_tip: dict) -> dict:
+    """A layer of black dots for the operating points, the tooltip naming the point, its Mach
+    and `value_tip`."""
+    return {
+        **_source(source),
+        "mark": {"type": "point", "filled": True, "size": size, "color": "black"},
+        "encoding": {
+            "x": x,
+            "y": y,
+            "tooltip": [_tip("point", kind="nominal"), _tip("mach", fmt=".4f"), value_tip],
+        },
     }
 
 
@@ -775,19 +777,8 @@ def _chart_econ() -> dict:
             ],
         },
     }
-    dots = {
-        **_source("econ_points"),
-        "mark": {"type": "point", "filled": True, "size": 80, "color": "black"},
-        "encoding": {
-            "x": _q("cost_index"),
-            "y": _q("mach"),
-            "tooltip": [
-                _tip("point", kind="nominal"),
-                _tip("mach", fmt=".4f"),
-                _tip("range_nm", "range nm", ",.0f"),
-            ],
-        },
-    }
+    range_tip = _tip("range_nm", "range nm", ",.0f")
+    dots = _operating_dots("econ_points", _q("cost_index"), _q("mach"), 80, range_tip)
     return {"title": "M_ECON against cost index", **CHART_SIZE, "layer": [lines, dots]}
 
 
