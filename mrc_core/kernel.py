@@ -343,43 +343,10 @@ def _lock_pow(xp, m):
 
 
 @njit(**_IL)
-def _gsplit(mach, cd0, kck, kik, c0, ek, fsk, z, m, nn, shift):
-    """The wave-free and wave parts of g = ψ·s + s' at one Mach (one division): gf, gf', gw,
-    gw' (the wave parts are 0 where x ≤ 0), x, x', the free and full scales |ψ·s| + |s'|, and
-    z·m·x^(m−1)·x'·M, a lower bound of gw at any faster Mach (see `_mrc_block`)."""
-    ms = mach + shift
-    r = 1.0 / (mach * ms)
-    inv = ms * r
-    q = mach * r
-    inv2 = inv * inv
-    s = cd0 * mach + kck * inv + kik * inv2 * inv
-    s1 = cd0 - kck * inv2 - 3.0 * kik * inv2 * inv2
-    s2 = 2.0 * kck * inv2 * inv + 12.0 * kik * inv2 * inv2 * inv
-    psi = nn * q
-    gf = psi * s + s1
-    gf1 = -psi * q * s + psi * s1 + s2
-    x = mach - c0 + ek * inv2 + fsk * inv
-    x1 = 1.0 - 2.0 * ek * inv2 * inv - fsk * inv2
-    x2 = 6.0 * ek * inv2 * inv2 + 2.0 * fsk * inv2 * inv
-    on = x > 0.0
-    xp = x if on else 0.0
-    zw = z if on else 0.0
-    pm2, pm1 = _lock_pow(xp, m)
-    zm = zw * m
-    ds = zw * pm1 * xp * mach
-    bound = zm * pm1 * x1 * mach
-    ds1 = zw * pm1 * xp + bound
-    ds2 = zm * ((m - 1.0) * pm2 * x1 * x1 * mach + pm1 * x2 * mach + 2.0 * pm1 * x1)
-    gw = psi * ds + ds1
-    gw1 = -psi * q * ds + psi * ds1 + ds2
-    free_scale = abs(psi * s) + abs(s1)
-    full_scale = abs(psi * (s + ds)) + abs(s1 + ds1)
-    return gf, gf1, gw, gw1, x, x1, free_scale, full_scale, bound
-
-
-@njit(**_IL)
-def _geval(mach, wave, cd0, kck, kik, c0, ek, fsk, z, m, nn, shift):
-    """g = ψ·s + s', g', s, s', ψ, x, x', 1/M (one division)."""
+def _gparts(mach, wave, cd0, kck, kik, c0, ek, fsk, z, m, nn, shift):
+    """The terms of g = ψ·s + s' at one Mach (one division): the wave-free s, s', s'', the wave
+    drag's additions to them (0 where x ≤ 0 or `wave` is 0), ψ, ψ', x, x', z·m·x^(m−1)·x'·M
+    and 1/M."""
     ms = mach + shift
     r = 1.0 / (mach * ms)
     inv = ms * r
@@ -396,12 +363,68 @@ def _geval(mach, wave, cd0, kck, kik, c0, ek, fsk, z, m, nn, shift):
     zw = z if on else 0.0
     pm2, pm1 = _lock_pow(xp, m)
     zm = zw * m
-    s += zw * pm1 * xp * mach
-    s1 += zw * pm1 * xp + zm * pm1 * x1 * mach
-    s2 += zm * ((m - 1.0) * pm2 * x1 * x1 * mach + pm1 * x2 * mach + 2.0 * pm1 * x1)
+    bound = zm * pm1 * x1 * mach
+    ds = zw * pm1 * xp * mach
+    ds1 = zw * pm1 * xp + bound
+    ds2 = zm * ((m - 1.0) * pm2 * x1 * x1 * mach + pm1 * x2 * mach + 2.0 * pm1 * x1)
     psi = nn * q
-    psi1 = -psi * q
+    return s, s1, s2, ds, ds1, ds2, psi, -psi * q, x, x1, bound, inv
+
+
+@njit(**_IL)
+def _geval(mach, wave, cd0, kck, kik, c0, ek, fsk, z, m, nn, shift):
+    """g = ψ·s + s', g', s, s', ψ, x, x', 1/M (one division)."""
+    s, s1, s2, ds, ds1, ds2, psi, psi1, x, x1, _, inv = _gparts(
+        mach, wave, cd0, kck, kik, c0, ek, fsk, z, m, nn, shift
+    )
+    s += ds
+    s1 += ds1
+    s2 += ds2
     return psi * s + s1, psi1 * s + psi * s1 + s2, s, s1, psi, x, x1, inv
+
+
+@njit(**_IL)
+def _block_rows(sc):
+    """The block's per-point parameter rows and wave flag, in `_geval`'s order (`_g_at`)."""
+    return (
+        sc[_CD0],
+        sc[_KCK],
+        sc[_KIK],
+        sc[_C0],
+        sc[_EK],
+        sc[_FSK],
+        sc[_Z],
+        sc[_LM],
+        sc[_NN],
+        sc[_W],
+    )
+
+
+@njit(**_IL)
+def _g_at(mach, wave, j, rows, shift):
+    """`_geval` at one Mach for point j of the block's rows (`_block_rows`)."""
+    cd0, kck, kik, c0, ek, fsk, z, lm, nn, _ = rows
+    return _geval(
+        mach, wave, cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
+    )
+
+
+@njit(**_IL)
+def _split_at(mach, j, rows, shift):
+    """g without and with wave drag at one Mach for point j (one evaluation): gf, gf', g, g',
+    x, x', the free and full scales |ψ·s| + |s'|, and z·m·x^(m−1)·x'·M, a lower bound of
+    g − gf at any faster Mach (see `_mrc_block`)."""
+    cd0, kck, kik, c0, ek, fsk, z, lm, nn, _ = rows
+    s, s1, s2, ds, ds1, ds2, psi, psi1, x, x1, bound, _ = _gparts(
+        mach, 1.0, cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
+    )
+    gf, gf1 = psi * s + s1, psi1 * s + psi * s1 + s2
+    free_scale = abs(psi * s) + abs(s1)
+    s += ds
+    s1 += ds1
+    s2 += ds2
+    g, g1 = psi * s + s1, psi1 * s + psi * s1 + s2
+    return gf, gf1, g, g1, x, x1, free_scale, abs(psi * s) + abs(s1), bound
 
 
 @njit(**_IL)
@@ -472,11 +495,8 @@ def _compact(state, nb, idx, cnt):
 
 @njit(**_IL)
 def _mrc_step(j, it, shift, mm, itw, dprev, rows):
-    cd0, kck, kik, c0, ek, fsk, z, lm, nn, ww = rows
     x = mm[j]
-    g, g1, _, _, _, _, _, _ = _geval(
-        x, ww[j], cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
-    )
+    g, g1, _, _, _, _, _, _ = _g_at(x, rows[9][j], j, rows, shift)
     d = g / g1
     live = itw[j] == 0.0
     # done once the next step, C·d² with C = |d|/d_prev² (quadratic convergence), is predicted
@@ -496,8 +516,7 @@ def _mrc_pass(sc, nb, it, shift, idx, cnt):
     """One Newton step on g (wave drag where the point has it and x > 0) on the live points
     (itw 0): the block (cnt < 0) or the compacted idx[:cnt]. Returns how many are still live."""
     mm, itw, dprev = sc[_M], sc[_ITW], sc[_DPREV]
-    rows = (sc[_CD0], sc[_KCK], sc[_KIK], sc[_C0], sc[_EK], sc[_FSK], sc[_Z], sc[_LM], sc[_NN])
-    rows = rows + (sc[_W],)
+    rows = _block_rows(sc)
     pending = 0
     if cnt < 0:
         for j in range(nb):
@@ -510,12 +529,9 @@ def _mrc_pass(sc, nb, it, shift, idx, cnt):
 
 @njit(**_IL)
 def _lrc_step(j, it, shift, use_rho, mm, itl, target, ibase, ml, vl, al, rows):
-    cd0, kck, kik, c0, ek, fsk, z, lm, nn, ww = rows
     x = mm[j]
-    g, g1, s, _, psi, _, _, _ = _geval(
-        x, ww[j], cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
-    )
-    rho = _rho_series((x + shift) * ibase[j], nn[j]) if use_rho else 1.0
+    g, g1, s, _, psi, _, _, _ = _g_at(x, rows[9][j], j, rows, shift)
+    rho = _rho_series((x + shift) * ibase[j], rows[8][j]) if use_rho else 1.0
     # Halley on F = ρ·s − target: F' = ρ·g, F'' = ρ·(ψ·g + g') (no further evaluation)
     f1 = rho * g
     f2 = rho * (psi * g + g1)
@@ -540,8 +556,7 @@ def _lrc_pass(sc, nb, it, shift, use_rho, idx, cnt):
     """One LRC step (as `_mrc_pass`, state itl)."""
     mm, itl, target, ibase = sc[_M], sc[_ITL], sc[_TARGET], sc[_IBASE]
     ml, vl, al = sc[_ML], sc[_VL], sc[_AL]
-    rows = (sc[_CD0], sc[_KCK], sc[_KIK], sc[_C0], sc[_EK], sc[_FSK], sc[_Z], sc[_LM], sc[_NN])
-    rows = rows + (sc[_W],)
+    rows = _block_rows(sc)
     pending = 0
     if cnt < 0:
         for j in range(nb):
@@ -555,12 +570,9 @@ def _lrc_pass(sc, nb, it, shift, use_rho, idx, cnt):
 
 @njit(**_IL)
 def _econ_step(j, it, shift, use_rho, mm, itl, cc, ibase, rows):
-    cd0, kck, kik, c0, ek, fsk, z, lm, nn, ww = rows
     x = mm[j]
-    g, g1, _, _, psi, _, _, inv = _geval(
-        x, ww[j], cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
-    )
-    rho = _rho_series((x + shift) * ibase[j], nn[j]) if use_rho else 1.0
+    g, g1, _, _, psi, _, _, inv = _g_at(x, rows[9][j], j, rows, shift)
+    rho = _rho_series((x + shift) * ibase[j], rows[8][j]) if use_rho else 1.0
     ci2 = cc[j] * inv * inv
     d = (rho * g - ci2) / (rho * (psi * g + g1) + 2.0 * ci2 * inv)
     live = itl[j] == 0.0
@@ -574,8 +586,7 @@ def _econ_step(j, it, shift, use_rho, mm, itl, cc, ibase, rows):
 def _econ_pass(sc, nb, it, shift, use_rho, idx, cnt):
     """One ECON Newton step (as `_mrc_pass`, state itl)."""
     mm, itl, cc, ibase = sc[_M], sc[_ITL], sc[_CC], sc[_IBASE]
-    rows = (sc[_CD0], sc[_KCK], sc[_KIK], sc[_C0], sc[_EK], sc[_FSK], sc[_Z], sc[_LM], sc[_NN])
-    rows = rows + (sc[_W],)
+    rows = _block_rows(sc)
     pending = 0
     if cnt < 0:
         for j in range(nb):
@@ -603,9 +614,10 @@ def _mrc_block(sc, nb, law, shift, use_rho, idx):
     robust path's bracket check fails there)."""
     kk, cd0, ki, kc, pg, c0, ee = sc[_K], sc[_CD0], sc[_KI], sc[_KC], sc[_PG], sc[_C0], sc[_E]
     kck, kik, ek, fsk, lm, nn, ww = sc[_KCK], sc[_KIK], sc[_EK], sc[_FSK], sc[_LM], sc[_NN], sc[_W]
-    z, lo, mm, itc, st, why = sc[_Z], sc[_LO], sc[_M], sc[_ITC], sc[_ST], sc[_WHY]
+    lo, mm, itc, st, why = sc[_LO], sc[_M], sc[_ITC], sc[_ST], sc[_WHY]
     itw, glo_f, glo_w, xlo, dprev = sc[_ITW], sc[_GLO_FREE], sc[_GLO_WAVE], sc[_XLO], sc[_DPREV]
     ghi_f, shi_f, top_hi = sc[_GHI_FREE], sc[_SCALE_HI], sc[_TOP_HI]
+    rows = _block_rows(sc)
     anchor, u_row, bw_row, al_row, c_row, len_row = (
         sc[_ANCHOR],
         sc[_U],
@@ -647,23 +659,18 @@ def _mrc_block(sc, nb, law, shift, use_rho, idx):
     # ---- the robust brackets' ends (lo, M_HI) and the start: the wave model where wave drag
     # is on at the anchor (W·u^p + a·u = c, as below), else a wave-free Newton step
     for j in range(nb):
-        gfl, _, gwl, _, xl, _, _, full_l, _ = _gsplit(
-            lo[j], cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
-        )
+        gfl, _, gl, _, xl, _, _, full_l, _ = _split_at(lo[j], j, rows, shift)
         has_wave = ww[j] > 0.0
         glo_f[j] = gfl
-        glo_w[j] = (gfl + (gwl if has_wave else 0.0)) + _MARGIN * full_l
+        glo_w[j] = (gl if has_wave else gfl) + _MARGIN * full_l
         xlo[j] = xl
-        gfh, _, gwh, _, _, _, free_h, full_h, _ = _gsplit(
-            M_HI, cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
-        )
+        gfh, _, gh, _, _, _, free_h, full_h, _ = _split_at(M_HI, j, rows, shift)
         ghi_f[j] = gfh
         shi_f[j] = free_h
-        top_hi[j] = gfh + gwh - _MARGIN * full_h
+        top_hi[j] = gh - _MARGIN * full_h
         a = anchor[j]
-        gf, gf1, gw, _, xa, x1a, _, _, _ = _gsplit(
-            a, cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
-        )
+        gf, gf1, ga, _, xa, x1a, _, _, _ = _split_at(a, j, rows, shift)
+        gw = ga - gf
         mm[j] = a - gf / gf1
         # the model: g ≈ gf + gf'·(M − a) + gw·u^p with x linear, u = x/x(a), p = m − 1
         al = gf1 * xa / x1a
@@ -712,12 +719,10 @@ def _mrc_block(sc, nb, law, shift, use_rho, idx):
     # ---- checks (see the docstring)
     for j in range(nb):
         x = mm[j]
-        gf, gf1, gw, gw1, xr, x1r, free_r, full_r, bound = _gsplit(
-            x, cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
-        )
+        gf, gf1, g, g1, xr, x1r, free_r, full_r, bound = _split_at(x, j, rows, shift)
         has_wave = ww[j] > 0.0
         # the last Newton step (the passes freeze a point once it is predicted ≤ TOLERANCE)
-        d = (gf + gw) / (gf1 + gw1) if has_wave else gf / gf1
+        d = g / g1 if has_wave else gf / gf1
         conv = (itw[j] > 0.0) & (abs(d) <= TOLERANCE)
         mm[j] = x - d
         inside = conv & (x > lo[j]) & (x < M_HI) & (glo_f[j] < 0.0)
@@ -771,8 +776,8 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
         _load(fields[9], sc[_LM], i0, nb)
         _load(fields[10], sc[_NN], i0, nb)
         _load(wave, sc[_W], i0, nb)
-        cd0, c0, kck, kik, ek, fsk = sc[_CD0], sc[_C0], sc[_KCK], sc[_KIK], sc[_EK], sc[_FSK]
-        z, lm, nn, ww = sc[_Z], sc[_LM], sc[_NN], sc[_W]
+        nn, ww = sc[_NN], sc[_W]
+        rows = _block_rows(sc)
         mm, itc, st, why = sc[_M], sc[_ITC], sc[_ST], sc[_WHY]
         _mrc_block(sc, nb, law, shift, use_rho, idx)
         for j in range(nb):
@@ -801,20 +806,7 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
             for j in range(nb):
                 x = mm[j] if st[j] == 1.0 else 0.9
                 m_mrc[j] = x
-                g, g1, s, s1, psi, _, _, _ = _geval(
-                    x,
-                    ww[j],
-                    cd0[j],
-                    kck[j],
-                    kik[j],
-                    c0[j],
-                    ek[j],
-                    fsk[j],
-                    z[j],
-                    lm[j],
-                    nn[j],
-                    shift,
-                )
+                g, g1, s, s1, psi, _, _, _ = _g_at(x, ww[j], j, rows, shift)
                 g1_mrc[j] = g1
                 scale[j] = abs(psi * s) + abs(s1)
                 ib = 1.0 / (x + shift)
@@ -823,20 +815,7 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
                 guess = min(x + math.sqrt(2.0 * _LRC_GAP * s / g1), M_HI)
                 mm[j] = guess if guess > x else min(1.03 * x, M_HI)
                 itl[j] = 0.0 if st[j] == 1.0 else -1.0
-                gh, _, sh, _, _, _, _, _ = _geval(
-                    M_HI,
-                    ww[j],
-                    cd0[j],
-                    kck[j],
-                    kik[j],
-                    c0[j],
-                    ek[j],
-                    fsk[j],
-                    z[j],
-                    lm[j],
-                    nn[j],
-                    shift,
-                )
+                gh, _, sh, _, _, _, _, _ = _g_at(M_HI, ww[j], j, rows, shift)
                 s_hi[j] = sh
                 g_hi_w[j] = gh
                 rho_hi[j] = _rho_series((M_HI + shift) * ib, nn[j]) if use_rho else 1.0
