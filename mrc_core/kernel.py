@@ -26,8 +26,9 @@ Two paths, one answer:
   criterion). LRC (Halley, with the second derivative the evaluation gives anyway) and ECON
   (Newton) use φ(M)/φ(M_MRC) by a vectorisable series; LRC starts from the quadratic model about
   MRC, ECON from a cubic model of H'/φ(M_MRC) through MRC and the last LRC iterate (value and
-  slope), solved for each cost ratio by a few model Newton passes. The bracket-end values at
-  M_HI are evaluated once per point and shared by LRC and every ECON. Each point is then checked
+  slope), solved for each cost ratio by a few model Newton passes. The values at M_HI and at
+  the MRC root (s there to first order in the last Newton step, exact to its square) come from
+  the MRC stage's evaluations and are shared by LRC and every ECON. Each point is then checked
   against what the robust path would do: converged (a step ≤ TOLERANCE), root inside the robust
   path's bracket (for the wave root: above the onset or lo, below the wave-free root (g_free < 0
   there) or M_HI; see `_mrc_block`), the bracket ends' residual signs clear of rounding, and no
@@ -412,52 +413,49 @@ def _g_at(mach, wave, j, rows, shift):
 @njit(**_IL)
 def _split_at(mach, j, rows, shift):
     """g without and with wave drag at one Mach for point j (one evaluation): gf, gf', g, g',
-    x, x', the free and full scales |ψ·s| + |s'|, and z·m·x^(m−1)·x'·M, a lower bound of
-    g − gf at any faster Mach (see `_mrc_block`)."""
+    x, x', the free and full scales |ψ·s| + |s'|, z·m·x^(m−1)·x'·M (a lower bound of g − gf
+    at any faster Mach, see `_mrc_block`), and s, s' without and with wave drag."""
     cd0, kck, kik, c0, ek, fsk, z, lm, nn, _ = rows
     s, s1, s2, ds, ds1, ds2, psi, psi1, x, x1, bound, _ = _gparts(
         mach, 1.0, cd0[j], kck[j], kik[j], c0[j], ek[j], fsk[j], z[j], lm[j], nn[j], shift
     )
     gf, gf1 = psi * s + s1, psi1 * s + psi * s1 + s2
     free_scale = abs(psi * s) + abs(s1)
-    s += ds
-    s1 += ds1
-    s2 += ds2
-    g, g1 = psi * s + s1, psi1 * s + psi * s1 + s2
-    return gf, gf1, g, g1, x, x1, free_scale, abs(psi * s) + abs(s1), bound
+    sw, sw1, sw2 = s + ds, s1 + ds1, s2 + ds2
+    g, g1 = psi * sw + sw1, psi1 * sw + psi * sw1 + sw2
+    full_scale = abs(psi * sw) + abs(sw1)
+    return gf, gf1, g, g1, x, x1, free_scale, full_scale, bound, s, s1, sw, sw1
 
 
 @njit(**_IL)
 def _rho_series(r, nn):
     """r^nn without pow, for r near 1: log r = 2·atanh(y), y = (r−1)/(r+1), by its series to
-    y^25 (relative error < 1e-17 for |y| ≤ 0.25), exp by a Taylor series of a sixteenth of
-    nn·log r, squared four times."""
+    y^25 (relative error < 1e-17 for |y| ≤ 0.25), exp by a Taylor series (to u^10) of a
+    sixteenth of nn·log r, squared four times; both polynomials by Estrin's scheme (short
+    dependency chains: this runs once per point and pass)."""
     y = (r - 1.0) / (r + 1.0)
     y2 = y * y
-    poly = 1.0 / 25.0
-    poly = poly * y2 + 1.0 / 23.0
-    poly = poly * y2 + 1.0 / 21.0
-    poly = poly * y2 + 1.0 / 19.0
-    poly = poly * y2 + 1.0 / 17.0
-    poly = poly * y2 + 1.0 / 15.0
-    poly = poly * y2 + 1.0 / 13.0
-    poly = poly * y2 + 1.0 / 11.0
-    poly = poly * y2 + 1.0 / 9.0
-    poly = poly * y2 + 1.0 / 7.0
-    poly = poly * y2 + 1.0 / 5.0
-    poly = poly * y2 + 1.0 / 3.0
-    poly = poly * y2 + 1.0
-    u = 0.125 * nn * y * poly
-    ex = 1.0 + u * (1.0 / 10.0)
-    ex = 1.0 + ex * u * (1.0 / 9.0)
-    ex = 1.0 + ex * u * (1.0 / 8.0)
-    ex = 1.0 + ex * u * (1.0 / 7.0)
-    ex = 1.0 + ex * u * (1.0 / 6.0)
-    ex = 1.0 + ex * u * (1.0 / 5.0)
-    ex = 1.0 + ex * u * (1.0 / 4.0)
-    ex = 1.0 + ex * u * (1.0 / 3.0)
-    ex = 1.0 + ex * u * (1.0 / 2.0)
-    ex = 1.0 + ex * u
+    y4 = y2 * y2
+    y8 = y4 * y4
+    a0 = 1.0 + y2 * (1.0 / 3.0)
+    a1 = 1.0 / 5.0 + y2 * (1.0 / 7.0)
+    a2 = 1.0 / 9.0 + y2 * (1.0 / 11.0)
+    a3 = 1.0 / 13.0 + y2 * (1.0 / 15.0)
+    a4 = 1.0 / 17.0 + y2 * (1.0 / 19.0)
+    a5 = 1.0 / 21.0 + y2 * (1.0 / 23.0)
+    b0 = a0 + y4 * a1
+    b1 = a2 + y4 * a3
+    b2 = a4 + y4 * a5
+    atanh_over_y = (b0 + y8 * b1) + (y8 * y8) * (b2 + y8 * (1.0 / 25.0))
+    u = 0.125 * nn * y * atanh_over_y
+    u2 = u * u
+    u4 = u2 * u2
+    e0 = 1.0 + u
+    e1 = 1.0 / 2.0 + u * (1.0 / 6.0)
+    e2 = 1.0 / 24.0 + u * (1.0 / 120.0)
+    e3 = 1.0 / 720.0 + u * (1.0 / 5040.0)
+    e4 = 1.0 / 40320.0 + u * (1.0 / 362880.0)
+    ex = (e0 + u2 * e1) + u4 * (e2 + u2 * e3) + (u4 * u4) * (e4 + u2 * (1.0 / 3628800.0))
     ex = ex * ex
     ex = ex * ex
     ex = ex * ex
@@ -535,9 +533,10 @@ def _lrc_step(j, it, shift, use_rho, mm, itl, target, ibase, ml, vl, al, rows):
     # Halley on F = ρ·s − target: F' = ρ·g, F'' = ρ·(ψ·g + g') (no further evaluation)
     f1 = rho * g
     f2 = rho * (psi * g + g1)
-    d = (rho * s - target[j]) / f1
-    corr = 1.0 - 0.5 * d * f2 / f1
-    d = d / corr if ((corr > 0.5) & (corr < 2.0)) else d
+    gap = rho * s - target[j]
+    f1f1 = f1 * f1
+    den = f1f1 - 0.5 * gap * f2  # Halley's F'² − F·F''/2; Newton's F'² unless within 2× of it
+    d = gap * f1 / (den if ((den > 0.5 * f1f1) & (den < 2.0 * f1f1)) else f1f1)
     live = itl[j] == 0.0
     conv = abs(d) <= TOLERANCE
     mm[j] = x - d * (1.0 if live else 0.0)
@@ -599,7 +598,7 @@ def _econ_pass(sc, nb, it, shift, use_rho, idx, cnt):
 
 
 @njit(**_IL)
-def _mrc_block(sc, nb, law, shift, use_rho, idx):
+def _mrc_block(sc, nb, law, shift, use_rho, shared_polar, idx):
     """MRC of the block's points (rows loaded): row _M, _ST (1 verified), _ITC, _WHY.
 
     One Newton solve of g with wave drag (where the point has it) from a model start, then
@@ -617,6 +616,7 @@ def _mrc_block(sc, nb, law, shift, use_rho, idx):
     lo, mm, itc, st, why = sc[_LO], sc[_M], sc[_ITC], sc[_ST], sc[_WHY]
     itw, glo_f, glo_w, xlo, dprev = sc[_ITW], sc[_GLO_FREE], sc[_GLO_WAVE], sc[_XLO], sc[_DPREV]
     ghi_f, shi_f, top_hi = sc[_GHI_FREE], sc[_SCALE_HI], sc[_TOP_HI]
+    s_hi, g_hi, s_mrc, g1_mrc, scale = sc[_SHI], sc[_GHI], sc[_TARGET], sc[_G1MRC], sc[_SCALE]
     rows = _block_rows(sc)
     anchor, u_row, bw_row, al_row, c_row, len_row = (
         sc[_ANCHOR],
@@ -629,9 +629,16 @@ def _mrc_block(sc, nb, law, shift, use_rho, idx):
     # ---- parameters; the analytic wave-free guess (A4; A9 with one pass of the local exponent
     # n·M/(1+M) of (1+M)^n), the anchor of the start model
     r3 = math.sqrt(math.sqrt(3.0))
+    if shared_polar:  # √(K/C_D0) once for the block (row _U is scratch until the model)
+        root_ratio = math.sqrt(ki[0] / cd0[0])
+        for j in range(nb):
+            u_row[j] = root_ratio
+    else:
+        for j in range(nb):
+            u_row[j] = math.sqrt(ki[j] / cd0[j])
     for j in range(nb):
         k = kk[j]
-        md = math.sqrt(k * math.sqrt(ki[j] / cd0[j]))
+        md = math.sqrt(k * u_row[j])
         lo[j] = 0.5 * md
         anchor[j] = r3 * md
         m = lm[j]
@@ -659,17 +666,19 @@ def _mrc_block(sc, nb, law, shift, use_rho, idx):
     # ---- the robust brackets' ends (lo, M_HI) and the start: the wave model where wave drag
     # is on at the anchor (W·u^p + a·u = c, as below), else a wave-free Newton step
     for j in range(nb):
-        gfl, _, gl, _, xl, _, _, full_l, _ = _split_at(lo[j], j, rows, shift)
+        gfl, _, gl, _, xl, _, _, full_l, _, _, _, _, _ = _split_at(lo[j], j, rows, shift)
         has_wave = ww[j] > 0.0
         glo_f[j] = gfl
         glo_w[j] = (gl if has_wave else gfl) + _MARGIN * full_l
         xlo[j] = xl
-        gfh, _, gh, _, _, _, free_h, full_h, _ = _split_at(M_HI, j, rows, shift)
+        gfh, _, gh, _, _, _, free_h, full_h, _, sfh, _, sh, _ = _split_at(M_HI, j, rows, shift)
         ghi_f[j] = gfh
         shi_f[j] = free_h
         top_hi[j] = gh - _MARGIN * full_h
+        s_hi[j] = sh if has_wave else sfh  # for LRC and ECON
+        g_hi[j] = gh if has_wave else gfh
         a = anchor[j]
-        gf, gf1, ga, _, xa, x1a, _, _, _ = _split_at(a, j, rows, shift)
+        gf, gf1, ga, _, xa, x1a, _, _, _, _, _, _, _ = _split_at(a, j, rows, shift)
         gw = ga - gf
         mm[j] = a - gf / gf1
         # the model: g ≈ gf + gf'·(M − a) + gw·u^p with x linear, u = x/x(a), p = m − 1
@@ -719,12 +728,17 @@ def _mrc_block(sc, nb, law, shift, use_rho, idx):
     # ---- checks (see the docstring)
     for j in range(nb):
         x = mm[j]
-        gf, gf1, g, g1, xr, x1r, free_r, full_r, bound = _split_at(x, j, rows, shift)
+        split = _split_at(x, j, rows, shift)
+        gf, gf1, g, g1, xr, x1r, free_r, full_r, bound, sf, sf1, sw, sw1 = split
         has_wave = ww[j] > 0.0
         # the last Newton step (the passes freeze a point once it is predicted ≤ TOLERANCE)
         d = g / g1 if has_wave else gf / gf1
         conv = (itw[j] > 0.0) & (abs(d) <= TOLERANCE)
         mm[j] = x - d
+        # for LRC and ECON: s at the root (to first order in d: exact to ~d²), g' and the scale
+        s_mrc[j] = (sw - sw1 * d) if has_wave else (sf - sf1 * d)
+        g1_mrc[j] = g1 if has_wave else gf1
+        scale[j] = full_r if has_wave else free_r
         inside = conv & (x > lo[j]) & (x < M_HI) & (glo_f[j] < 0.0)
         free_exists = ghi_f[j] > _MARGIN * shi_f[j]
         beyond = ghi_f[j] < -_MARGIN * shi_f[j]
@@ -759,6 +773,7 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
     shift = 1.0 if law == 3 else 0.0
     use_rho = law == 2 or law == 3
     nratio = ratios.shape[0]
+    shared_polar = fields[1].shape[0] == 1 and fields[2].shape[0] == 1  # C_D0 and K
     for c in prange(nblock):
         i0 = c * _B
         nb = min(_B, size - i0)
@@ -776,10 +791,9 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
         _load(fields[9], sc[_LM], i0, nb)
         _load(fields[10], sc[_NN], i0, nb)
         _load(wave, sc[_W], i0, nb)
-        nn, ww = sc[_NN], sc[_W]
-        rows = _block_rows(sc)
+        nn = sc[_NN]
         mm, itc, st, why = sc[_M], sc[_ITC], sc[_ST], sc[_WHY]
-        _mrc_block(sc, nb, law, shift, use_rho, idx)
+        _mrc_block(sc, nb, law, shift, use_rho, shared_polar, idx)
         for j in range(nb):
             good = st[j] == 1.0
             mach[0, i0 + j] = mm[j] if good else math.nan
@@ -803,21 +817,19 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
                 sc[_AL],
                 sc[_LST],
             )
+            # s and g' at MRC and the values at M_HI are _mrc_block's (its checks' evaluation)
             for j in range(nb):
-                x = mm[j] if st[j] == 1.0 else 0.9
+                good = st[j] == 1.0
+                x = mm[j] if good else 0.9
                 m_mrc[j] = x
-                g, g1, s, s1, psi, _, _, _ = _g_at(x, ww[j], j, rows, shift)
-                g1_mrc[j] = g1
-                scale[j] = abs(psi * s) + abs(s1)
+                s = target[j] if good else 1.0
+                g1 = g1_mrc[j] if good else 1.0
                 ib = 1.0 / (x + shift)
                 ibase[j] = ib
                 target[j] = s / LRC_SAR_FRACTION
                 guess = min(x + math.sqrt(2.0 * _LRC_GAP * s / g1), M_HI)
                 mm[j] = guess if guess > x else min(1.03 * x, M_HI)
-                itl[j] = 0.0 if st[j] == 1.0 else -1.0
-                gh, _, sh, _, _, _, _, _ = _g_at(M_HI, ww[j], j, rows, shift)
-                s_hi[j] = sh
-                g_hi_w[j] = gh
+                itl[j] = 0.0 if good else -1.0
                 rho_hi[j] = _rho_series((M_HI + shift) * ib, nn[j]) if use_rho else 1.0
                 ml_r[j] = x
                 vl_r[j] = 0.0
