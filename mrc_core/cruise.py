@@ -21,7 +21,7 @@ import numpy as np
 
 from . import drag, fuel, thrust
 from .aircraft import Aircraft, Engine, load_aircraft
-from .atmosphere import GAMMA, isa
+from .atmosphere import GAMMA, Atmosphere, isa
 from .objective import Params
 from .range_equation import breguet_range_m, specific_air_range_m_per_n
 from .solver import (
@@ -213,18 +213,43 @@ class Model:
     """Conditions turned into the solver's constants (see `objective.Params`)."""
 
     cond: Conditions
-    atmosphere: object
+    atmosphere: Atmosphere
     params: Params
     tsfc_scale_per_s: np.ndarray  # TSFC = tsfc_scale · φ(M), 1/s
-    thrust_static_n: np.ndarray  # n_e·T_rated·σ^s (eq 24)
+    korn: tuple  # (M_DD,0, κ/cos³Λ) of eq 12 at each point (`korn_constants`)
+
+    @cached_property
+    def thrust_static_n(self) -> np.ndarray:
+        """n_e·T_rated·σ^s (eq 24), computed on first use (only thrust fields need it)."""
+        cond = self.cond
+        sigma = self.atmosphere.sigma
+        return (
+            cond.engines_operating
+            * cond.rating_thrust_lb
+            * LB_TO_N
+            * sigma**cond.engine.thrust_sigma_exponent
+        )
 
 
-def build_model(cond: Conditions) -> Model:
-    """Atmosphere, lift constant k, Korn/Lock constants and fuel-law scale for each point."""
+def korn_constants(sweep_rad, technology_factor, thickness_ratio, aircraft: Aircraft):
+    """(M_DD,0, κ/cos³Λ) of eq 12 at each sweep: the C_L = 0 part and lift slope of M_DD."""
+    mdd0 = drag.korn_mach_dd_zero_lift(sweep_rad, technology_factor, thickness_ratio)
+    return mdd0, drag.korn_lift_slope(sweep_rad, aircraft.korn_slope)
+
+
+def build_model(cond: Conditions, atmosphere: Atmosphere | None = None, korn=None) -> Model:
+    """Atmosphere, lift constant k, Korn/Lock constants and fuel-law scale for each point.
+
+    `atmosphere` (the ISA state at cond's altitudes) and `korn` (`korn_constants` at cond's
+    sweeps) may be passed when already known, broadcast to cond's shape: a sweep computes them
+    once per altitude and sweep value of its spec and gathers them for its points.
+    """
     ac, eng = cond.aircraft, cond.engine
-    atm = isa(cond.altitude_m, cond.isa_dev_k)
+    atm = isa(cond.altitude_m, cond.isa_dev_k) if atmosphere is None else atmosphere
     k = cond.weight_n / (0.5 * GAMMA * atm.pressure_pa * cond.area_m2)
-    mdd0 = drag.korn_mach_dd_zero_lift(cond.sweep_rad, cond.technology_factor, cond.thickness_ratio)
+    if korn is None:
+        korn = korn_constants(cond.sweep_rad, cond.technology_factor, cond.thickness_ratio, ac)
+    mdd0, korn_slope = korn
     offset = drag.drag_rise_offset(ac.lock_exponent_m, ac.lock_factor_z, ac.drag_rise_slope)
     law = fuel.fuel_law_code(cond.fuel_law)
     n = {0: 0.0, 1: 0.0, 2: cond.law_c_exponent, 3: eng.fuel_law_exponent_n}[law]
@@ -235,7 +260,7 @@ def build_model(cond: Conditions) -> Model:
         k_camber=ac.k_camber,
         prandtl_glauert=1.0 if cond.prandtl_glauert else 0.0,
         c0=mdd0 - offset,
-        e=drag.korn_lift_slope(cond.sweep_rad, ac.korn_slope),
+        e=korn_slope,
         f_sqrt_k=ac.lift_factor_f * np.sqrt(k),
         z=ac.lock_factor_z,
         m=ac.lock_exponent_m,
@@ -246,13 +271,7 @@ def build_model(cond: Conditions) -> Model:
         cond.fuel_law, eng.tsfc0_per_h / 3600.0, cond.tsfc_ref_factor
     )
     temperature_factor = 1.0 if cond.fuel_law == "a" else np.sqrt(atm.theta)
-    static = (
-        cond.engines_operating
-        * cond.rating_thrust_lb
-        * LB_TO_N
-        * atm.sigma**eng.thrust_sigma_exponent
-    )
-    return Model(cond, atm, params, coefficient * temperature_factor + 0.0 * k, static)
+    return Model(cond, atm, params, coefficient * temperature_factor + 0.0 * k, korn)
 
 
 def thrust_coefficients(model: Model):
@@ -303,6 +322,7 @@ class _FieldsAtMach:
             drag_rise_slope=ac.drag_rise_slope,
             wave_drag=cond.wave > 0.0,
             prandtl_glauert=cond.prandtl_glauert,
+            korn=self.model.korn,
         )
 
     @cached_property

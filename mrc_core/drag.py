@@ -104,15 +104,21 @@ def drag_breakdown(
     drag_rise_slope=0.1,
     wave_drag=True,
     prandtl_glauert=False,
+    korn=None,
 ) -> DragBreakdown:
     """Parasitic C_D0, lift-dependent K_c·C_L + K·C_L² and Lock wave drag (eqs 9, 10, 12, 16).
 
     The camber term K_Camber·C_L of eq 9 is booked with the induced (lift-dependent) part.
+    `korn`: (M_DD,0, κ/cos³Λ) of eq 12 at the points where already known (they depend on the
+    sweep only), else computed from `sweep_rad`, `technology_factor`, `thickness_ratio`.
     """
     mach = np.asarray(mach, dtype=float)
     cl = np.asarray(cl, dtype=float)
     factor = prandtl_glauert_factor(mach) if prandtl_glauert else 1.0
-    mach_dd = korn_mach_dd(cl, sweep_rad, technology_factor, thickness_ratio, korn_slope)
+    if korn is None:
+        mach_dd = korn_mach_dd(cl, sweep_rad, technology_factor, thickness_ratio, korn_slope)
+    else:
+        mach_dd = korn[0] - korn[1] * cl
     mach_cr = critical_mach_from_mdd(mach_dd, lock_m, lock_z, drag_rise_slope)
     wave = lock_wave_drag(mach, mach_cr, cl, lock_m, lock_z, lift_factor_f)
     wave = np.where(wave_drag, wave, 0.0)

@@ -33,16 +33,19 @@ import numpy as np
 import polars as pl
 import pyarrow.parquet as pq
 
+from mrc_core.atmosphere import Atmosphere, isa
 from mrc_core.cruise import (
     build_model,
     conditions,
     cost_ratio,
     evaluate_at_mach,
+    korn_constants,
     resolve_backend,
     solve_envelope,
     solve_speeds_many,
 )
 from mrc_core.solver import Root
+from mrc_core.units import FT_TO_M
 
 from . import schemas
 from .schemas import AXIS_ORDER, FIXED_COLUMNS, INPUT_COLUMNS, PARTITION_KEYS
@@ -200,7 +203,8 @@ def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pl.DataFrame, pl.DataFrame 
     ids = np.arange(chunk.start, chunk.stop, dtype=np.int64)
     inner = AXIS_ORDER[2:]
     index = np.unravel_index(ids - chunk.group * plan.group_size, spec.shape[2:])
-    axes = {name: np.asarray(spec.axes[name])[i] for name, i in zip(inner, index, strict=True)}
+    position = dict(zip(inner, index, strict=True))  # each point's index on each axis
+    axes = {name: np.asarray(spec.axes[name])[i] for name, i in position.items()}
     axes["wave_drag"] = axes["wave_drag"].astype(bool)
     fixed = {name: spec.fixed_value(name, chunk.engine) for name in FIXED_COLUMNS}
     cond = conditions(
@@ -214,7 +218,8 @@ def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pl.DataFrame, pl.DataFrame 
         wave_drag=bool(axes["wave_drag"][0]),  # one drag model per chunk (see _chunks)
         **fixed,
     )
-    model = build_model(cond)
+    gathered = _gathered_constants(spec, cond, position["altitude_ft"], position["sweep_deg"])
+    model = build_model(cond, *gathered)
     backend = resolve_backend(plan.backend)
     wanted = {pt: [] for pt in schemas.POINT_OUTPUTS}
     for column in spec.point_columns:
@@ -257,6 +262,19 @@ def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pl.DataFrame, pl.DataFrame 
     return points, econ
 
 
+def _gathered_constants(spec: Spec, cond, altitude_index, sweep_index):
+    """The ISA state and the Korn constants of a chunk's points (`build_model`'s costly
+    transcendental terms), computed once per altitude and sweep value of the spec and gathered
+    by the points' axis indices: the same numbers as per point, at a fraction of the cost."""
+    altitude_m = np.asarray(spec.axes["altitude_ft"], dtype=np.float64) * FT_TO_M
+    atm = isa(altitude_m, cond.isa_dev_k.flat[0])  # the ISA deviation is fixed in a spec
+    atm = Atmosphere(**{name: np.asarray(v)[altitude_index] for name, v in vars(atm).items()})
+    sweep_rad = np.radians(np.asarray(spec.axes["sweep_deg"], dtype=np.float64))
+    tech, tc = cond.technology_factor.flat[0], cond.thickness_ratio.flat[0]
+    korn = korn_constants(sweep_rad, tech, tc, cond.aircraft)
+    return atm, tuple(np.asarray(v)[sweep_index] for v in korn)
+
+
 def _evaluate_jobs(model, jobs) -> list[dict]:
     """`evaluate_at_mach` for each (root, field names) job, in order. Jobs asking for the same
     fields are evaluated in one call on their stacked Mach numbers, so the per-condition
@@ -281,20 +299,23 @@ def _schemas(spec: Spec):
     key = spec.hash
     if key not in _SCHEMAS:
         _SCHEMAS.clear()
-        _SCHEMAS[key] = (
-            schemas.points_schema(spec.columns, spec),
-            schemas.econ_schema(spec.columns, spec),
-        )
+        points = schemas.points_schema(spec.columns, spec)
+        econ = schemas.econ_schema(spec.columns, spec)
+        _SCHEMAS[key] = {
+            "points": (points, schemas.one_pass_schema(points)),
+            "econ": (econ, schemas.one_pass_schema(econ, schemas.econ_rules(spec))),
+        }
     return _SCHEMAS[key]
 
 
 def _validate(spec: Spec, table: pl.DataFrame, which: str) -> None:
-    points_schema, econ_schema = _schemas(spec)
-    schema = points_schema if which == "points" else econ_schema
+    """The chunk's table against its pandera schema, data checks included (in one polars
+    query: `schemas.one_pass_schema`; where that fails, the schema itself names the check)."""
+    schema, fast = _schemas(spec)[which]
     import pandera.errors
 
     try:
-        schema.validate(table, lazy=False)
+        schemas.validate(table, schema, fast)
     except (pandera.errors.SchemaError, pandera.errors.SchemaErrors) as error:
         raise RuntimeError(f"{which} chunk failed schema {schema.name}: {error}") from None
 
