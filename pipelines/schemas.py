@@ -189,6 +189,24 @@ def econ_schema(columns=None, spec=None) -> pa.DataFrameSchema:
     return pa.DataFrameSchema(schema, checks=[unique], strict=True, name="sweep_econ")
 
 
+def econ_rules(spec) -> list[pl.Expr]:
+    """`one_pass_schema` rules for the frame checks of `econ_schema(columns, spec)`: rows in
+    increasing (point_id, cost_index) order, with the spec's cost-index order as the sweep
+    writes them, prove the pairs unique."""
+    values = [float(ci) for ci in spec.cost_index]
+    if all(a < b for a, b in zip(values, values[1:], strict=False)):
+        point, ci = pl.col("point_id"), pl.col("cost_index")
+        step, ci_step = point.diff(), ci.diff()
+        ordered = ((step > 0) | ((step == 0) & (ci_step > 0))).slice(1).all(ignore_nulls=False)
+        return [ordered & (point.null_count() == 0) & (ci.null_count() == 0)]
+    return [_increasing(_point_and_cost_index_key(values))]
+
+
+def _increasing(key: pl.Expr) -> pl.Expr:
+    """True where `key` strictly increases down the frame (which proves its values distinct)."""
+    return (key.diff().slice(1) > 0).all(ignore_nulls=False) & (key.null_count() == 0)
+
+
 def _unique_check(key: pl.Expr, name: str) -> pa.Check:
     """No two rows share `key`. A sweep writes its rows in key order, so the check first asks
     whether the keys strictly increase (one O(n) pass, which proves them distinct) and counts
@@ -197,25 +215,86 @@ def _unique_check(key: pl.Expr, name: str) -> pa.Check:
     def check(data) -> bool:
         keys = data.lazyframe.select(key.alias("key"))
         k = pl.col("key")
-        increasing = (k.diff().slice(1) > 0).all(ignore_nulls=False) & (k.null_count() == 0)
-        if keys.select(increasing).collect().item():
+        if keys.select(_increasing(k)).collect().item():
             return True
         return keys.select(k.n_unique() == pl.len()).collect().item()
 
     return pa.Check(check, name=name)
 
 
+# Sufficient conditions of the custom checks, for `one_pass_schema`: keys in increasing order.
+_CUSTOM_RULES = {"unique_point_id": _increasing(pl.col("point_id"))}
+
+
+def _rule(check: pa.Check, column: str) -> pl.Expr:
+    """A builtin pandera column check as the polars expression its polars backend evaluates,
+    reduced to one boolean (nulls pass, as pandera's `ignore_na` default lets them)."""
+    if check.name in _CUSTOM_RULES:
+        return _CUSTOM_RULES[check.name]
+    col, stats = pl.col(column), check.statistics
+    if check.name == "in_range":
+        low = col.ge(stats["min_value"]) if stats["include_min"] else col.gt(stats["min_value"])
+        high = col.le(stats["max_value"]) if stats["include_max"] else col.lt(stats["max_value"])
+        rule = low & high
+    elif check.name == "isin":
+        rule = col.is_in(stats["allowed_values"])
+    elif check.name == "greater_than":
+        rule = col.gt(stats["min_value"])
+    elif check.name == "greater_than_or_equal_to":
+        rule = col.ge(stats["min_value"])
+    else:
+        raise ValueError(f"no one-pass rule for check {check.name!r} of column {column!r}")
+    return rule.fill_null(True).all()
+
+
+def one_pass_schema(schema: pa.DataFrameSchema, frame_rules=()) -> pa.DataFrameSchema:
+    """`schema` with all its data checks in one pandera frame check, one polars query: every
+    column check, the null check of every non-nullable column, and `frame_rules` (boolean
+    expressions standing for `schema`'s frame checks). Same columns, dtypes and strictness.
+
+    Passing it implies passing `schema`, at a fraction of the cost (pandera runs each check of
+    `schema` as its own query). The converse need not hold (a unique check's rule asks for keys
+    in increasing order), so `validate` runs `schema` for the verdict where this one fails."""
+    rules = []
+    for name, column in schema.columns.items():
+        if not column.nullable:
+            rules.append(pl.col(name).null_count() == 0)
+        rules += [_rule(check, name) for check in column.checks]
+    rules += list(frame_rules)
+    every = pl.all_horizontal([rule.alias(f"rule_{i}") for i, rule in enumerate(rules)])
+
+    def all_rules(data) -> pl.LazyFrame:
+        return data.lazyframe.select(every.alias("all_rules"))
+
+    columns = {name: pa.Column(c.dtype, nullable=True) for name, c in schema.columns.items()}
+    check = pa.Check(all_rules, name=f"{schema.name}_data_checks")
+    return pa.DataFrameSchema(columns, checks=[check], strict=schema.strict, name=schema.name)
+
+
+def validate(table: pl.DataFrame, schema: pa.DataFrameSchema, fast: pa.DataFrameSchema) -> None:
+    """Validate `table` against `schema` (data checks included; SchemaError if it fails), by
+    its `one_pass_schema` `fast` first and by `schema` itself only where `fast` fails."""
+    import pandera.errors
+
+    try:
+        fast.validate(table, lazy=False)
+    except (pandera.errors.SchemaError, pandera.errors.SchemaErrors):
+        schema.validate(table, lazy=False)
+
+
 def _unique_point_and_cost_index(cost_indices) -> pa.Check:
     """No two rows share (point_id, cost_index), for a spec's cost indices: the integer key
     point_id·C + (position of the cost index in the spec) is one-to-one on valid rows (an
     exact int64 key is much faster than pandera's generic multi-column `unique`)."""
-    values = [float(ci) for ci in cost_indices]
-    positions = list(range(len(values)))
-    position = pl.col("cost_index").replace_strict(
-        values, positions, default=None, return_dtype=pl.Int64
-    )
-    key = pl.col("point_id") * len(values) + position
+    key = _point_and_cost_index_key([float(ci) for ci in cost_indices])
     return _unique_check(key, "unique_point_id_and_cost_index")
+
+
+def _point_and_cost_index_key(values) -> pl.Expr:
+    position = pl.col("cost_index").replace_strict(
+        values, list(range(len(values))), default=None, return_dtype=pl.Int64
+    )
+    return pl.col("point_id") * len(values) + position
 
 
 def numpy_dtype(column: str):
@@ -240,7 +319,10 @@ __all__ = [
     "INPUT_COLUMNS",
     "OUTPUT_COLUMNS",
     "PARTITION_KEYS",
+    "econ_rules",
     "econ_schema",
     "input_schema",
+    "one_pass_schema",
     "points_schema",
+    "validate",
 ]

@@ -159,6 +159,44 @@ def test_layout_manifest_and_schemas(small_sweep):
     assert {"engine", "fuel_law"} <= set(alone.columns)
 
 
+def test_one_pass_validation_agrees_with_the_schemas(small_sweep):
+    """The sweep validates each chunk by `one_pass_schema` (one polars query) and falls back to
+    the per-column schema where that fails: every corruption is caught and named by its check,
+    and a valid frame the one-pass rules cannot prove (ids out of order) still passes."""
+    spec_path, out = small_sweep
+    spec = load_spec(spec_path)
+    points = read_table(out).sort("point_id")
+    econ = read_table(out, "econ").sort("point_id", "cost_index")
+    tables = {"points": points, "econ": econ}
+    for which, table in tables.items():
+        full, fast = sweep_module._schemas(spec)[which]
+        fast.validate(table)
+        sweep_module._validate(spec, table, which)
+    corrupt = {
+        "mrc_mach": ("points", points.with_columns(pl.lit(1.5).alias("mrc_mach"))),
+        "altitude_ft": ("points", points.with_columns(pl.lit(26000.0).alias("altitude_ft"))),
+        "weight_lb": ("points", points.with_columns(pl.lit(-1.0).alias("weight_lb"))),
+        "engine": ("points", points.with_columns(pl.lit("turbojet").alias("engine"))),
+        "bpr": ("points", points.with_columns(pl.lit(None, pl.Float64).alias("bpr"))),
+        "mrc_range_nm": ("points", points.with_columns(pl.lit(0.0).alias("mrc_range_nm"))),
+        "unique_point_id": ("points", pl.concat([points, points.tail(1)])),
+        "cost_index": ("econ", econ.with_columns(pl.lit(7.0).alias("cost_index"))),
+        "econ_mach": ("econ", econ.with_columns(pl.lit(0.0).alias("econ_mach"))),
+        "unique_point_id_and_cost_index": ("econ", pl.concat([econ, econ.head(1)])),
+    }
+    for name, (which, bad) in corrupt.items():
+        full, fast = sweep_module._schemas(spec)[which]
+        with pytest.raises(Exception, match="data_checks"):
+            fast.validate(bad)
+        with pytest.raises(RuntimeError, match=name):
+            sweep_module._validate(spec, bad, which)
+    for which, table in tables.items():  # valid, but not in the order the one-pass rules need
+        full, fast = sweep_module._schemas(spec)[which]
+        with pytest.raises(Exception, match="data_checks"):
+            fast.validate(table.reverse())
+        sweep_module._validate(spec, table.reverse(), which)
+
+
 def test_rerun_complete_is_a_no_op(small_sweep):
     spec, out = small_sweep
     before = {p: (out / p).stat().st_mtime_ns for p in part_files(out)}
