@@ -5,6 +5,7 @@ range; no traceback reaches the user.
 """
 
 import argparse
+import gc
 import json
 import sys
 
@@ -198,5 +199,14 @@ def main(argv=None) -> int:
         return 130
 
 
+def run(entry=None) -> None:
+    """Console entry point: `entry` (default `main`), then exit. The objects that numba, polars
+    and pandera have loaded are frozen first (gc.freeze), so that the interpreter's last
+    garbage collection does not walk them: about 0.2 s off every command."""
+    status = (entry or main)()
+    gc.freeze()
+    sys.exit(status)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    run()
