@@ -873,8 +873,12 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
             crow, b_row, c3_row, del_row = sc[_CR], sc[_B3], sc[_C3], sc[_DEL]
             for r in range(nratio):
                 _load(ratios[r], crow, i0, nb)
+                live = 0  # points with an ECON solve (MRC verified, cost ratio not 0)
                 for j in range(nb):
                     crj = crow[j]
+                    active = (lst[j] != 0.0) & (crj != 0.0)
+                    itl[j] = 0.0 if active else -1.0
+                    live += 1 if active else 0
                     x0 = m_mrc[j]
                     ccj = crj * iphi[j]
                     cc[j] = ccj
@@ -890,7 +894,9 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
                     b_row[j] = r1 - c3 * dl if use_l else 0.0
                     c3_row[j] = c3 if use_l else 0.0
                     del_row[j] = ccj / (x0 * x0 * a)
-                for _ in range(_ECON_MODEL_STEPS):  # Newton on the model, as passes
+                # no solve at all (CI 0 throughout the block, say), or only a few points'
+                passes = _ECON_MODEL_STEPS if live > 0 else 0
+                for _ in range(passes):  # Newton on the model, as passes
                     for j in range(nb):
                         delta = del_row[j]
                         ccj = cc[j]
@@ -906,10 +912,8 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
                     x0 = m_mrc[j]
                     guess = min(x0 + del_row[j], M_HI)
                     mm[j] = guess if guess > x0 else min(1.02 * x0, M_HI)
-                    active = (lst[j] != 0.0) & (crow[j] != 0.0)
-                    itl[j] = 0.0 if active else -1.0
-                cnt = -1
-                for it in range(1, _ECON_STEPS + 1):
+                cnt = -1 if _SPARSE * live > nb else _compact(itl, nb, idx, -1)
+                for it in range(1, (_ECON_STEPS if live > 0 else 0) + 1):
                     if use_rho:
                         pending = _econ_pass(sc, nb, float(it), shift, True, idx, cnt)
                     else:
