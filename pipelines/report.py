@@ -1041,6 +1041,10 @@ class SweepDataset:
         return values
 
 
+# a sweep's hive layout (`pipelines.schemas`): partition keys engine=/fuel_law= read as strings
+_HIVE = {"hive_partitioning": True, "hive_schema": {"engine": pl.String, "fuel_law": pl.String}}
+
+
 def _schemas():
     try:
         from pipelines import schemas
@@ -1072,14 +1076,12 @@ def open_dataset(path: str | Path) -> SweepDataset:
     points_dir = path / "points"
     if not points_dir.is_dir() or not any(points_dir.rglob("*.parquet")):
         raise ValueError(f"{path}: not a sweep dataset (no parquet files under {points_dir})")
-    points = pl.scan_parquet(points_dir / "**" / "*.parquet", hive_partitioning=True)
+    points = pl.scan_parquet(points_dir / "**" / "*.parquet", **_HIVE)
     points = _validate(points, "point")
     econ = None
     econ_dir = path / "econ"
     if econ_dir.is_dir() and any(econ_dir.rglob("*.parquet")):
-        econ = _validate(
-            pl.scan_parquet(econ_dir / "**" / "*.parquet", hive_partitioning=True), "econ"
-        )
+        econ = _validate(pl.scan_parquet(econ_dir / "**" / "*.parquet", **_HIVE), "econ")
     manifest_path = path / "manifest.json"
     manifest = {}
     if manifest_path.exists():

@@ -4,7 +4,7 @@ Importable so that notebooks and other tools validate what they read::
 
     import polars as pl
     from pipelines.schemas import points_schema, econ_schema
-    df = pl.read_parquet("DIR/points/**/*.parquet", hive_partitioning=True)
+    df = pl.read_parquet("DIR/points/**/*.parquet", hive_partitioning=True, hive_schema=HIVE_SCHEMA)
     points_schema(df.columns).validate(df)   # a DataFrame: dtypes *and* data checks
 
 (`validate` of a LazyFrame checks the schema only; collect first, or set
@@ -27,13 +27,16 @@ Dataset layout written by `mrc sweep SPEC.toml --out DIR` (others depend on thes
     not converge), thrust_feasible, above_mmo, converged (bool), iterations (int64).
     The spec's optional `columns` list keeps a subset of the outputs; inputs are always kept.
 `DIR/econ/engine=<name>/fuel_law=<law>/part-NNNNNN.parquet` — tidy, one row per (point, CI):
-  `point_id`, `cost_index` (float64), `engine`, `fuel_law` (the partition keys, also stored in
-  the file) and `econ_<field>` for every field of POINT_FIELDS. Written only when the spec has a
-  `cost_index` axis. Part NNNNNN of econ holds the ECON rows of part NNNNNN of points.
+  `point_id`, `cost_index` (float64) and `econ_<field>` for every field of POINT_FIELDS in the
+  file, and the partition keys `engine`, `fuel_law` (str) from the path. Written only when the
+  spec has a `cost_index` axis. Part NNNNNN of econ holds the ECON rows of part NNNNNN of points.
 `DIR/manifest.json` — spec, spec hash, package version, row counts, timing, per-chunk status.
 
-Partition columns are stored in the files as well as in the path, so one part file read alone
-is complete; polars (`hive_partitioning=True`) and pyarrow (`partitioning="hive"`) read both.
+A points part file carries its partition keys as columns as well, so one read alone is complete;
+the econ parts, three or more rows per point, leave them to the path (writing the two constant
+string columns again would cost a tenth of a sweep's time). Read the tables as hive datasets:
+polars with `hive_partitioning=True, hive_schema=HIVE_SCHEMA` (the keys as strings, whatever
+the engine's name), pyarrow with `partitioning="hive"`. `econ_schema` validates such a read.
 """
 
 import numpy as np
@@ -51,6 +54,7 @@ from mrc_core.cruise import (
 from mrc_core.fuel import FUEL_LAWS
 
 PARTITION_KEYS = ("engine", "fuel_law")
+HIVE_SCHEMA = {key: pl.String for key in PARTITION_KEYS}  # the partition keys' dtype on read
 # Factorial order of the non-CI axes, outermost first (point_id = C-order index).
 AXIS_ORDER = (
     "engine",
@@ -316,6 +320,7 @@ __all__ = [
     "ALL_OUTPUTS",
     "AXIS_ORDER",
     "ECON_COLUMNS",
+    "HIVE_SCHEMA",
     "INPUT_COLUMNS",
     "OUTPUT_COLUMNS",
     "PARTITION_KEYS",

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import polars as pl
 
-from .schemas import AXIS_ORDER, POINT_OUTPUTS
+from .schemas import AXIS_ORDER, HIVE_SCHEMA, POINT_OUTPUTS
 from .spec import did_you_mean
 from .sweep import POINTS_DIR, SweepError, read_manifest
 
@@ -25,7 +25,9 @@ def scan_points(out) -> pl.LazyFrame:
     root = out / POINTS_DIR
     if not any(root.rglob("*.parquet")):
         raise SweepError(f"{out} has no committed points yet")
-    return pl.scan_parquet(root / "**" / "*.parquet", hive_partitioning=True)
+    return pl.scan_parquet(
+        root / "**" / "*.parquet", hive_partitioning=True, hive_schema=HIVE_SCHEMA
+    )
 
 
 def best_designs(

@@ -195,11 +195,21 @@ def _input_frame(plan: Plan, chunk: Chunk, ids, axes, fixed) -> list[pl.Series]:
     return series
 
 
-def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pl.DataFrame, pl.DataFrame | None]:
-    """The points table (and the econ table) of one chunk. Only the output columns the spec
-    keeps are evaluated."""
+@dataclass
+class SolvedChunk:
+    """One chunk's inputs and output fields (numpy arrays), before they become tables."""
+
+    ids: np.ndarray
+    axes: dict
+    fixed: dict
+    point_fields: dict  # MRC/LRC/max-level → {field: values} for the kept columns
+    econ_fields: list  # per cost index, {field: values} for the kept ECON columns
+
+
+def solve_chunk(plan: Plan, chunk: Chunk) -> SolvedChunk:
+    """The chunk's model, its MRC/LRC/ECON (and max-level) solves and the kept output fields.
+    Only the output columns the spec keeps are evaluated."""
     spec = plan.spec
-    n = chunk.rows
     ids = np.arange(chunk.start, chunk.stop, dtype=np.int64)
     inner = AXIS_ORDER[2:]
     index = np.unravel_index(ids - chunk.group * plan.group_size, spec.shape[2:])
@@ -221,10 +231,7 @@ def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pl.DataFrame, pl.DataFrame 
     gathered = _gathered_constants(spec, cond, position["altitude_ft"], position["sweep_deg"])
     model = build_model(cond, *gathered)
     backend = resolve_backend(plan.backend)
-    wanted = {pt: [] for pt in schemas.POINT_OUTPUTS}
-    for column in spec.point_columns:
-        pt = "max_level" if column.startswith("max_level_") else column.split("_", 1)[0]
-        wanted[pt].append(column)
+    wanted = _wanted_columns(spec)
     ratios = [cost_ratio(model, ci, spec.cost_index_unit) for ci in spec.cost_index]
     # MRC, LRC and ECON at every cost index in one pass
     roots, econ_roots = solve_speeds_many(
@@ -232,34 +239,54 @@ def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pl.DataFrame, pl.DataFrame 
     )
     if wanted["max_level"]:
         roots["max_level"] = solve_envelope(model, backend)["max_level"]
+    points = [pt for pt, cols in wanted.items() if cols]
     econ_names = [schemas.field_of(c) for c in spec.econ_columns]
-    jobs = [(roots[pt], [schemas.field_of(c) for c in cols]) for pt, cols in wanted.items() if cols]
+    jobs = [(roots[pt], [schemas.field_of(c) for c in wanted[pt]]) for pt in points]
     jobs += [(root, econ_names) for root in econ_roots]  # none without econ columns
-    values = iter(_evaluate_jobs(model, jobs))
+    values = _evaluate_jobs(model, jobs)
+    return SolvedChunk(
+        ids, axes, fixed, dict(zip(points, values, strict=False)), values[len(points) :]
+    )
 
-    series = _input_frame(plan, chunk, ids, axes, fixed)
-    for columns in wanted.values():
+
+def _wanted_columns(spec: Spec) -> dict[str, list[str]]:
+    """The kept point output columns of each operating point (MRC, LRC, max-level)."""
+    wanted = {pt: [] for pt in schemas.POINT_OUTPUTS}
+    for column in spec.point_columns:
+        pt = "max_level" if column.startswith("max_level_") else column.split("_", 1)[0]
+        wanted[pt].append(column)
+    return wanted
+
+
+def chunk_tables(plan: Plan, chunk: Chunk, solved: SolvedChunk):
+    """The points table (and the econ table, else None) of a solved chunk."""
+    spec = plan.spec
+    series = _input_frame(plan, chunk, solved.ids, solved.axes, solved.fixed)
+    for pt, columns in _wanted_columns(spec).items():
         if columns:
-            fields = next(values)
+            fields = solved.point_fields[pt]
             series += [_output_series(c, fields[schemas.field_of(c)]) for c in columns]
     points = pl.DataFrame(series)
+    if not plan.has_econ:
+        return points, None
+    cis = spec.cost_index
+    rows = chunk.rows * len(cis)
+    econ_series = [
+        pl.Series("point_id", np.repeat(solved.ids, len(cis))),
+        pl.Series("cost_index", np.tile(np.asarray(cis, dtype=np.float64), chunk.rows)),
+        _constant("engine", chunk.engine, rows, pl.String),
+        _constant("fuel_law", chunk.fuel_law, rows, pl.String),
+    ]
+    for column in spec.econ_columns:
+        name = schemas.field_of(column)
+        stacked = np.stack([f[name] for f in solved.econ_fields], axis=1).reshape(-1)
+        econ_series.append(_output_series(column, stacked))
+    return points, pl.DataFrame(econ_series)
 
-    econ = None
-    if plan.has_econ:
-        cis = spec.cost_index
-        per_ci = [next(values) for _ in econ_roots]
-        rows = n * len(cis)
-        econ_series = [
-            pl.Series("point_id", np.repeat(ids, len(cis))),
-            pl.Series("cost_index", np.tile(np.asarray(cis, dtype=np.float64), n)),
-            _constant("engine", chunk.engine, rows, pl.String),
-            _constant("fuel_law", chunk.fuel_law, rows, pl.String),
-        ]
-        for column, name in zip(spec.econ_columns, econ_names, strict=True):
-            stacked = np.stack([f[name] for f in per_ci], axis=1).reshape(-1)
-            econ_series.append(_output_series(column, stacked))
-        econ = pl.DataFrame(econ_series)
-    return points, econ
+
+def compute_chunk(plan: Plan, chunk: Chunk) -> tuple[pl.DataFrame, pl.DataFrame | None]:
+    """The points table (and the econ table) of one chunk."""
+    return chunk_tables(plan, chunk, solve_chunk(plan, chunk))
 
 
 def _gathered_constants(spec: Spec, cond, altitude_index, sweep_index):
@@ -335,14 +362,15 @@ def _write_atomic(table: pl.DataFrame, final: Path) -> int:
 
 def commit_chunk(plan: Plan, chunk: Chunk, points, econ, started: float) -> dict:
     """Validate one computed chunk and write it (econ part first: a chunk counts as committed
-    once its points part exists)."""
+    once its points part exists; its partition keys stay in the path, see `schemas`)."""
     _validate(plan.spec, points, "points")
     if econ is not None:
         _validate(plan.spec, econ, "econ")
     out = Path(plan.out)
     size = 0
     if econ is not None:
-        size += _write_atomic(econ, out / plan.relative_path(ECON_DIR, chunk))
+        econ_part = econ.drop(PARTITION_KEYS)
+        size += _write_atomic(econ_part, out / plan.relative_path(ECON_DIR, chunk))
     size += _write_atomic(points, out / plan.relative_path(POINTS_DIR, chunk))
     return {
         "index": chunk.index,
@@ -353,6 +381,12 @@ def commit_chunk(plan: Plan, chunk: Chunk, points, econ, started: float) -> dict
         "host": os.uname().nodename,
         "pid": os.getpid(),
     }
+
+
+def commit_solved(plan: Plan, chunk: Chunk, solved: SolvedChunk, started: float) -> dict:
+    """Build a solved chunk's tables, validate and write them (`commit_chunk`)."""
+    points, econ = chunk_tables(plan, chunk, solved)
+    return commit_chunk(plan, chunk, points, econ, started)
 
 
 def run_chunk(plan: Plan, index: int) -> dict:
@@ -620,19 +654,20 @@ class _Progress:
 
 
 def _execute_in_process(plan: Plan, pending: list[int], on_done) -> None:
-    """Chunks in order, computing chunk k+1 while a second thread validates and writes chunk k
-    (the kernels, numpy, polars and the parquet writer release the GIL); at most one chunk waits
-    to be written, so memory stays bounded by two chunks."""
+    """Chunks in order, solving chunk k+1 while a second thread builds the tables of chunk k,
+    validates and writes them (the kernels, numpy, polars and the parquet writer release the
+    GIL; the split balances the two threads' work); at most one solved chunk waits to be
+    written, so memory stays bounded by two chunks."""
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="mrc-commit") as writer:
         waiting = None
         for index in pending:
             started = time.perf_counter()
             chunk = plan.chunks[index]
-            points, econ = compute_chunk(plan, chunk)
+            solved = solve_chunk(plan, chunk)
             if waiting is not None:
                 on_done(waiting.result())
-            waiting = writer.submit(commit_chunk, plan, chunk, points, econ, started)
-            del points, econ
+            waiting = writer.submit(commit_solved, plan, chunk, solved, started)
+            del solved
         if waiting is not None:
             on_done(waiting.result())
 

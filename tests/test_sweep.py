@@ -154,9 +154,13 @@ def test_layout_manifest_and_schemas(small_sweep):
     first = points.head(4)
     assert first["altitude_ft"].to_list() == [25000.0, 33000.0, 41000.0, 25000.0]
     assert points.filter(pl.col("point_id") < 48)["engine"].unique().to_list() == ["hbpr"]
-    # a part file read alone carries its partition keys
-    alone = pl.read_parquet(out / files[0])
-    assert {"engine", "fuel_law"} <= set(alone.columns)
+    # a points part read alone carries its partition keys; an econ part leaves them to the path
+    points_part = next(f for f in files if f.startswith("points/"))
+    econ_part = points_part.replace("points/", "econ/")
+    assert {"engine", "fuel_law"} <= set(pl.read_parquet(out / points_part).columns)
+    assert not {"engine", "fuel_law"} & set(pl.read_parquet(out / econ_part).columns)
+    keys = econ.select("engine", "fuel_law").unique().sort("engine", "fuel_law").rows()
+    assert keys == points.select("engine", "fuel_law").unique().sort("engine", "fuel_law").rows()
 
 
 def test_one_pass_validation_agrees_with_the_schemas(small_sweep):

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import polars as pl
 
+from pipelines.schemas import HIVE_SCHEMA
+
 REPO = Path(__file__).resolve().parent.parent
 
 SMALL_SPEC = """
@@ -32,7 +34,9 @@ def write_spec(folder: Path, text: str = SMALL_SPEC, name: str = "spec.toml") ->
 
 
 def read_table(out: Path, table: str = "points") -> pl.DataFrame:
-    df = pl.read_parquet(out / table / "**" / "*.parquet", hive_partitioning=True)
+    df = pl.read_parquet(
+        out / table / "**" / "*.parquet", hive_partitioning=True, hive_schema=HIVE_SCHEMA
+    )
     keys = ["point_id", "cost_index"] if table == "econ" else ["point_id"]
     return df.sort(keys)
 
