@@ -212,7 +212,7 @@ def solve_chunk(plan: Plan, chunk: Chunk) -> SolvedChunk:
     spec = plan.spec
     ids = np.arange(chunk.start, chunk.stop, dtype=np.int64)
     inner = AXIS_ORDER[2:]
-    index = np.unravel_index(ids - chunk.group * plan.group_size, spec.shape[2:])
+    index = _axis_positions(chunk.start - chunk.group * plan.group_size, chunk.rows, spec.shape[2:])
     position = dict(zip(inner, index, strict=True))  # each point's index on each axis
     axes = {name: np.asarray(spec.axes[name])[i] for name, i in position.items()}
     axes["wave_drag"] = axes["wave_drag"].astype(bool)
@@ -247,6 +247,26 @@ def solve_chunk(plan: Plan, chunk: Chunk) -> SolvedChunk:
     return SolvedChunk(
         ids, axes, fixed, dict(zip(points, values, strict=False)), values[len(points) :]
     )
+
+
+def _axis_positions(start: int, n: int, shape) -> tuple[np.ndarray, ...]:
+    """`np.unravel_index(np.arange(start, start + n), shape)` at a fraction of its cost: on a
+    contiguous range of the factorial order each axis index is a run of equal values per step
+    of the slower axes (`np.repeat` of the runs), and the fastest axis cycles (`np.resize`)."""
+    positions = []
+    stride = 1
+    for size in reversed(shape):
+        if stride == 1:
+            cycle = np.roll(np.arange(size, dtype=np.int64), -(start % size))
+            positions.append(np.resize(cycle, n))
+        else:
+            first, last = start // stride, (start + n - 1) // stride
+            lengths = np.full(last - first + 1, stride, dtype=np.int64)
+            lengths[0] -= start - first * stride
+            lengths[-1] -= (last + 1) * stride - (start + n)
+            positions.append(np.repeat(np.arange(first, last + 1, dtype=np.int64) % size, lengths))
+        stride *= size
+    return tuple(positions[::-1])
 
 
 def _wanted_columns(spec: Spec) -> dict[str, list[str]]:

@@ -201,6 +201,18 @@ def test_one_pass_validation_agrees_with_the_schemas(small_sweep):
         sweep_module._validate(spec, table.reverse(), which)
 
 
+def test_axis_positions_are_unravel_index():
+    rng = np.random.default_rng(7)
+    for _ in range(300):
+        shape = tuple(int(s) for s in rng.integers(1, 7, rng.integers(1, 6)))
+        total = int(np.prod(shape))
+        start = int(rng.integers(0, total))
+        n = int(rng.integers(1, total - start + 1))
+        expected = np.unravel_index(np.arange(start, start + n), shape)
+        got = sweep_module._axis_positions(start, n, shape)
+        assert all(np.array_equal(e, g) for e, g in zip(expected, got, strict=True)), shape
+
+
 def test_rerun_complete_is_a_no_op(small_sweep):
     spec, out = small_sweep
     before = {p: (out / p).stat().st_mtime_ns for p in part_files(out)}
