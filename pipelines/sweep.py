@@ -702,12 +702,15 @@ def _execute_dask(plan: Plan, pending: list[int], on_done, workers=None, schedul
         except (OSError, TimeoutError) as error:
             raise SweepError(f"cannot reach the Dask scheduler at {scheduler} ({error})") from None
     else:
+        # the machine's cores shared among the worker processes (numba's and polars' threads)
+        threads = str(max(1, (os.cpu_count() or 1) // max(1, workers or 1)))
         cluster = LocalCluster(
             n_workers=workers,
             threads_per_worker=1,
             processes=True,
             dashboard_address=None,
             host="127.0.0.1",
+            env={"NUMBA_NUM_THREADS": threads, "POLARS_MAX_THREADS": threads},
         )
         client = Client(cluster)
     try:
