@@ -201,6 +201,33 @@ def test_one_pass_validation_agrees_with_the_schemas(small_sweep):
         sweep_module._validate(spec, table.reverse(), which)
 
 
+def test_chunk_model_from_gathered_constants_is_the_per_point_model(tmp_path, monkeypatch):
+    """A chunk's model is built from the ISA state and Korn constants of the spec's altitude and
+    sweep values, gathered per point: bitwise the model built point by point."""
+    spec = load_spec(write_spec(tmp_path))
+    plan, _, _ = sweep_module.prepare(spec, tmp_path / "out", chunk_size=16)
+    built = []
+    real = sweep_module.build_model
+
+    def spy(cond, *gathered):
+        built.append((real(cond, *gathered), real(cond)))
+        return built[-1][0]
+
+    monkeypatch.setattr(sweep_module, "build_model", spy)
+    for chunk in plan.chunks[:3]:
+        sweep_module.solve_chunk(plan, chunk)
+    assert len(built) == 3
+    for gathered, per_point in built:
+        for name in gathered.params._fields:
+            a, b = getattr(gathered.params, name), getattr(per_point.params, name)
+            assert np.array_equal(np.asarray(a), np.asarray(b)), name
+        for name, value in vars(per_point.atmosphere).items():
+            assert np.array_equal(getattr(gathered.atmosphere, name), value), name
+        assert np.array_equal(gathered.tsfc_scale_per_s, per_point.tsfc_scale_per_s)
+        assert np.array_equal(gathered.thrust_static_n, per_point.thrust_static_n)
+        assert all(np.array_equal(a, b) for a, b in zip(gathered.korn, per_point.korn, strict=True))
+
+
 def test_axis_positions_are_unravel_index():
     rng = np.random.default_rng(7)
     for _ in range(300):
