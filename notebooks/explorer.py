@@ -38,6 +38,18 @@ with app.setup:
         "reserve-fraction": float,
         "json": str,
     }
+    # The controls' ranges (low, high, unit): a command-line value outside its control's range
+    # is refused with a message, never clamped.
+    CONTROL_RANGES = {
+        "altitude-ft": (5000.0, 45000.0, "ft"),
+        "weight-lb": (100_000.0, 600_000.0, "lb"),
+        "wing-area-ft2": (1000.0, 8000.0, "ft2"),
+        "sweep-deg": (0.0, 45.0, "deg"),
+        "korn-technology-factor": (0.80, 1.00, ""),
+        "thickness-ratio": (0.06, 0.18, ""),
+        "isa-dev-c": (-40.0, 40.0, "C"),
+        "reserve-fraction": (0.0, 0.5, ""),
+    }
 
 
 @app.class_definition
@@ -81,7 +93,8 @@ class vega_chart(UIElement[dict, list]):
 def cli_inputs(args: dict) -> dict:
     """Explorer inputs from `--altitude-ft 35000 …` (script mode, or `marimo run … -- …`).
 
-    ValueError names an unknown option or a value that is not a number.
+    ValueError names an unknown option, a value that is not a number or one outside the range
+    of its control (CONTROL_RANGES).
     """
     inputs = dict(views.DEFAULT_INPUTS)
     for key, raw in args.items():
@@ -102,10 +115,18 @@ def cli_inputs(args: dict) -> dict:
         if key == "cost-index":
             inputs["cost_index"] = tuple(views.parse_cost_indices(str(value)))
             continue
+        if kind is float and str(value).strip() == "":
+            raise ValueError(f"--{key} needs a value (a negative one as --{key}=-5)")
         try:
-            inputs[key.replace("-", "_")] = kind(value)
+            number = kind(value)
         except (TypeError, ValueError):
             raise ValueError(f"--{key} = {value!r} is not a number") from None
+        if key in CONTROL_RANGES:
+            low, high, unit = CONTROL_RANGES[key]
+            if not low <= number <= high:
+                bounds = f"[{low:g}, {high:g}]" + (f" {unit}" if unit else "")
+                raise ValueError(f"--{key} = {number:g} is outside the explorer's range {bounds}")
+        inputs[key.replace("-", "_")] = number
     return inputs
 
 
@@ -239,39 +260,42 @@ def _(aircraft_error, aircraft_file, aircraft_ui, airplane, start):
     engine_ui = mo.ui.dropdown(
         _engines, value=_engine if _engine in _engines else airplane.default_engine, label="Engine"
     )
-    _fl = min(max(round(start["altitude_ft"] / 500) * 5, 50), 450)
+    _ranges = {key: (low, high) for key, (low, high, _) in CONTROL_RANGES.items()}
+    _fl_low, _fl_high = (round(ft / 100) for ft in _ranges["altitude-ft"])
     altitude_ui = mo.ui.slider(
-        50, 450, step=5, value=_fl, label="Flight level", show_value=True, include_input=True
+        _fl_low,
+        _fl_high,
+        step=5,
+        value=round(start["altitude_ft"] / 500) * 5,
+        label="Flight level",
+        show_value=True,
+        include_input=True,
     )
     weight_ui = mo.ui.number(
-        100_000, 600_000, step=1000, value=start["weight_lb"], label="Weight (lb)"
+        *_ranges["weight-lb"], step=1000, value=start["weight_lb"], label="Weight (lb)"
     )
     area_ui = mo.ui.number(
-        1000,
-        8000,
+        *_ranges["wing-area-ft2"],
         step=10,
         value=start["wing_area_ft2"] or airplane.area_ft2,
         label="Wing area (ft²)",
     )
     sweep_ui = mo.ui.slider(
-        0,
-        45,
+        *_ranges["sweep-deg"],
         step=0.5,
         value=start["sweep_deg"] if start["sweep_deg"] is not None else airplane.sweep_deg,
         label="Sweep (°)",
         show_value=True,
     )
     korn_ui = mo.ui.slider(
-        0.80,
-        1.00,
+        *_ranges["korn-technology-factor"],
         step=0.005,
         value=start["korn_technology_factor"] or airplane.korn_technology_factor,
         label="Korn technology factor κ_A",
         show_value=True,
     )
     tc_ui = mo.ui.slider(
-        0.06,
-        0.18,
+        *_ranges["thickness-ratio"],
         step=0.005,
         value=start["thickness_ratio"] or airplane.thickness_ratio,
         label="Thickness ratio t/c",
@@ -283,9 +307,14 @@ def _(aircraft_error, aircraft_file, aircraft_ui, airplane, start):
     fuel_law_ui = mo.ui.dropdown(FUEL_LAW_OPTIONS, value=_law, label="Fuel law")
     wave_ui = mo.ui.switch(value=bool(start["wave_drag"]), label="Wave drag")
     ci_ui = mo.ui.text(value=", ".join(f"{c:g}" for c in start["cost_index"]), label="Cost indices")
-    isa_ui = mo.ui.number(-40, 40, step=1, value=start["isa_dev_c"], label="ISA deviation (°C)")
+    isa_ui = mo.ui.number(
+        *_ranges["isa-dev-c"], step=1, value=start["isa_dev_c"], label="ISA deviation (°C)"
+    )
     reserve_ui = mo.ui.number(
-        0, 0.5, step=0.01, value=start["reserve_fraction"], label="Reserve fraction"
+        *_ranges["reserve-fraction"],
+        step=0.01,
+        value=start["reserve_fraction"],
+        label="Reserve fraction",
     )
     # Shown by the cell that makes them: a cell that only displayed them would re-run (and
     # re-send all the controls) on every change of any of them.

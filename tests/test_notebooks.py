@@ -38,6 +38,15 @@ def test_cli_inputs_parse_and_reject():
         explorer.cli_inputs({"bogus": "1"})
     with pytest.raises(ValueError, match="not a number"):
         explorer.cli_inputs({"weight-lb": "heavy"})
+    # outside a control's range: refused with the range, never clamped (nor a widget traceback)
+    with pytest.raises(ValueError, match=r"--weight-lb = -5 is outside .* \[100000, 600000\] lb"):
+        explorer.cli_inputs({"weight-lb": "-5"})
+    with pytest.raises(ValueError, match=r"--altitude-ft = 60000 is outside .* \[5000, 45000\] ft"):
+        explorer.cli_inputs({"altitude-ft": "60000"})
+    with pytest.raises(ValueError, match="--sweep-deg = nan is outside"):
+        explorer.cli_inputs({"sweep-deg": "nan"})
+    with pytest.raises(ValueError, match="--weight-lb needs a value"):
+        explorer.cli_inputs({"weight-lb": ""})
 
 
 def test_status_line_reports_budget():
@@ -67,14 +76,16 @@ def test_script_mode_prints_tables():
     line = next(x for x in done.stdout.splitlines() if x.startswith("MRC "))
     assert f"{mrc['mach']:.4f}" in line and f"{mrc['range_nm']:,.0f}" in line
     assert "With / without wave drag" in done.stdout and "Table 4" in done.stdout
-    bad = subprocess.run(
-        [sys.executable, str(NOTEBOOKS / "explorer.py"), "--weight-lb", "heavy"],
-        capture_output=True,
-        text=True,
-        timeout=180,
-        cwd=ROOT,
-    )
-    assert bad.returncode == 2 and bad.stderr.startswith("error: ")
+    for bad_args in (["--weight-lb", "heavy"], ["--weight-lb=-5"]):
+        bad = subprocess.run(
+            [sys.executable, str(NOTEBOOKS / "explorer.py"), *bad_args],
+            capture_output=True,
+            text=True,
+            timeout=180,
+            cwd=ROOT,
+        )
+        assert bad.returncode == 2 and bad.stderr.startswith("error: "), bad.stderr
+        assert "Traceback" not in bad.stderr
 
 
 def test_update_budget_after_warm_up():
