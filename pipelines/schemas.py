@@ -258,7 +258,11 @@ def one_pass_schema(schema: pa.DataFrameSchema, frame_rules=()) -> pa.DataFrameS
 
     Passing it implies passing `schema`, at a fraction of the cost (pandera runs each check of
     `schema` as its own query). The converse need not hold (a unique check's rule asks for keys
-    in increasing order), so `validate` runs `schema` for the verdict where this one fails."""
+    in increasing order), so `validate` runs `schema` for the verdict where this one fails.
+    A schema with frame checks needs `frame_rules` for them, and one with `unique=` is refused
+    (no rule stands for it), so that the implication holds."""
+    if schema.unique or (schema.checks and not frame_rules):
+        raise ValueError(f"one_pass_schema: no rules for the frame checks of {schema.name}")
     rules = []
     for name, column in schema.columns.items():
         if not column.nullable:

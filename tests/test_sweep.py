@@ -13,7 +13,13 @@ from test_sweep_support import REPO, SMALL_SPEC, part_files, read_table, run_cli
 from mrc_core.cruise import POINT_FIELDS
 from pipelines import sweep as sweep_module
 from pipelines.cli import main as pipeline_main
-from pipelines.schemas import ECON_COLUMNS, OUTPUT_COLUMNS, econ_schema, points_schema
+from pipelines.schemas import (
+    ECON_COLUMNS,
+    OUTPUT_COLUMNS,
+    econ_schema,
+    one_pass_schema,
+    points_schema,
+)
 from pipelines.spec import load_spec
 from pipelines.summarize import best_designs
 from pipelines.sweep import run_sweep
@@ -194,6 +200,10 @@ def test_one_pass_validation_agrees_with_the_schemas(small_sweep):
             fast.validate(bad)
         with pytest.raises(RuntimeError, match=name):
             sweep_module._validate(spec, bad, which)
+    with pytest.raises(ValueError, match="no rules for the frame checks"):
+        one_pass_schema(econ_schema(econ.columns))  # the generic schema's unique=
+    with pytest.raises(ValueError, match="no rules for the frame checks"):
+        one_pass_schema(econ_schema(econ.columns, spec))  # its unique check, without econ_rules
     for which, table in tables.items():  # valid, but not in the order the one-pass rules need
         full, fast = sweep_module._schemas(spec)[which]
         with pytest.raises(Exception, match="data_checks"):
