@@ -774,6 +774,7 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
     use_rho = law == 2 or law == 3
     nratio = ratios.shape[0]
     shared_polar = fields[1].shape[0] == 1 and fields[2].shape[0] == 1  # C_D0 and K
+    shared_n = fields[10].shape[0] == 1
     for c in prange(nblock):
         i0 = c * _B
         nb = min(_B, size - i0)
@@ -861,9 +862,11 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
         if what >= 2:
             iphi, cc = sc[_IPHI], sc[_CC]
             if law == 3:  # 1/φ(M_MRC) = (1+M)^−n as (1.75/(1+M))^n·1.75^−n, both series near 1
+                ref_n = _rho_series(1.0 / _PHI_REF, nn[0])  # for n shared by the block
                 for j in range(nb):
                     n = nn[j]
-                    iphi[j] = _rho_series(_PHI_REF * ibase[j], n) * _rho_series(1.0 / _PHI_REF, n)
+                    ref = ref_n if shared_n else _rho_series(1.0 / _PHI_REF, n)
+                    iphi[j] = _rho_series(_PHI_REF * ibase[j], n) * ref
             elif use_rho:
                 for j in range(nb):
                     iphi[j] = ibase[j] ** nn[j]
@@ -888,9 +891,10 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
                     dl = ml_r[j] - x0
                     use_l = (lst[j] == 1.0) & (dl > 0.0)
                     dl = dl if use_l else 1.0
-                    r1 = (vl_r[j] - a * dl) / (dl * dl)  # b + c·dl
-                    r2 = (al_r[j] - a) / dl  # 2b + 3c·dl
-                    c3 = (r2 - 2.0 * r1) / dl
+                    idl = 1.0 / dl
+                    r1 = (vl_r[j] - a * dl) * (idl * idl)  # b + c·dl
+                    r2 = (al_r[j] - a) * idl  # 2b + 3c·dl
+                    c3 = (r2 - 2.0 * r1) * idl
                     b_row[j] = r1 - c3 * dl if use_l else 0.0
                     c3_row[j] = c3 if use_l else 0.0
                     del_row[j] = ccj / (x0 * x0 * a)
@@ -903,11 +907,12 @@ def _fast_kernel(fields, law, wave, ratios, size, what, mach, ok, iters, stage, 
                         b = b_row[j]
                         c3 = c3_row[j]
                         a = g1_mrc[j]
-                        ixm = 1.0 / (m_mrc[j] + delta)
-                        ci2 = ccj * ixm * ixm
+                        xm = m_mrc[j] + delta
+                        xm3 = xm * xm * xm
                         h = ((c3 * delta + b) * delta + a) * delta
                         h1 = (3.0 * c3 * delta + 2.0 * b) * delta + a
-                        del_row[j] = delta - (h - ci2) / (h1 + 2.0 * ci2 * ixm)
+                        # Newton on h − ĉ/M², its step times M³/M³: one division
+                        del_row[j] = delta - (h * xm3 - ccj * xm) / (h1 * xm3 + 2.0 * ccj)
                 for j in range(nb):
                     x0 = m_mrc[j]
                     guess = min(x0 + del_row[j], M_HI)
