@@ -216,7 +216,7 @@ class Model:
     atmosphere: Atmosphere
     params: Params
     tsfc_scale_per_s: np.ndarray  # TSFC = tsfc_scale · φ(M), 1/s
-    korn: tuple  # (M_DD,0, κ/cos³Λ) of eq 12 at each point (`korn_constants`)
+    korn: tuple  # (M_DD,0, κ/cos³Λ) of eq 12 at each point (`drag.korn_constants`)
 
     @cached_property
     def thrust_static_n(self) -> np.ndarray:
@@ -231,16 +231,10 @@ class Model:
         )
 
 
-def korn_constants(sweep_rad, technology_factor, thickness_ratio, aircraft: Aircraft):
-    """(M_DD,0, κ/cos³Λ) of eq 12 at each sweep: the C_L = 0 part and lift slope of M_DD."""
-    mdd0 = drag.korn_mach_dd_zero_lift(sweep_rad, technology_factor, thickness_ratio)
-    return mdd0, drag.korn_lift_slope(sweep_rad, aircraft.korn_slope)
-
-
 def build_model(cond: Conditions, atmosphere: Atmosphere | None = None, korn=None) -> Model:
     """Atmosphere, lift constant k, Korn/Lock constants and fuel-law scale for each point.
 
-    `atmosphere` (the ISA state at cond's altitudes) and `korn` (`korn_constants` at cond's
+    `atmosphere` (the ISA state at cond's altitudes) and `korn` (`drag.korn_constants` at cond's
     sweeps) may be passed when already known, broadcast to cond's shape: a sweep computes them
     once per altitude and sweep value of its spec and gathers them for its points.
     """
@@ -248,7 +242,9 @@ def build_model(cond: Conditions, atmosphere: Atmosphere | None = None, korn=Non
     atm = isa(cond.altitude_m, cond.isa_dev_k) if atmosphere is None else atmosphere
     k = cond.weight_n / (0.5 * GAMMA * atm.pressure_pa * cond.area_m2)
     if korn is None:
-        korn = korn_constants(cond.sweep_rad, cond.technology_factor, cond.thickness_ratio, ac)
+        korn = drag.korn_constants(
+            cond.sweep_rad, cond.technology_factor, cond.thickness_ratio, ac.korn_slope
+        )
     mdd0, korn_slope = korn
     offset = drag.drag_rise_offset(ac.lock_exponent_m, ac.lock_factor_z, ac.drag_rise_slope)
     law = fuel.fuel_law_code(cond.fuel_law)

@@ -29,11 +29,21 @@ def korn_lift_slope(sweep_rad, korn_slope):
     return korn_slope / (cos_sweep * cos_sweep * cos_sweep)
 
 
-def korn_mach_dd(cl, sweep_rad, technology_factor, thickness_ratio, korn_slope):
-    """Drag-divergence Mach, modified Korn equation (eq 12)."""
-    return korn_mach_dd_zero_lift(sweep_rad, technology_factor, thickness_ratio) - korn_lift_slope(
-        sweep_rad, korn_slope
-    ) * np.asarray(cl)
+def korn_constants(sweep_rad, technology_factor, thickness_ratio, korn_slope):
+    """(M_DD,0, κ/cos³Λ) of eq 12: the C_L = 0 part and the lift slope of M_DD (sweep only)."""
+    return (
+        korn_mach_dd_zero_lift(sweep_rad, technology_factor, thickness_ratio),
+        korn_lift_slope(sweep_rad, korn_slope),
+    )
+
+
+def korn_mach_dd(cl, sweep_rad, technology_factor, thickness_ratio, korn_slope, korn=None):
+    """Drag-divergence Mach, modified Korn equation (eq 12). `korn`: `korn_constants` at the
+    points where already known, else computed from the sweep and the other arguments."""
+    if korn is None:
+        korn = korn_constants(sweep_rad, technology_factor, thickness_ratio, korn_slope)
+    mdd0, slope = korn
+    return mdd0 - slope * np.asarray(cl)
 
 
 def drag_rise_offset(lock_m, lock_z, drag_rise_slope=0.1):
@@ -109,16 +119,13 @@ def drag_breakdown(
     """Parasitic C_D0, lift-dependent K_c·C_L + K·C_L² and Lock wave drag (eqs 9, 10, 12, 16).
 
     The camber term K_Camber·C_L of eq 9 is booked with the induced (lift-dependent) part.
-    `korn`: (M_DD,0, κ/cos³Λ) of eq 12 at the points where already known (they depend on the
-    sweep only), else computed from `sweep_rad`, `technology_factor`, `thickness_ratio`.
+    `korn`: `korn_constants` at the points where already known (they depend on the sweep
+    only), else computed from `sweep_rad`, `technology_factor`, `thickness_ratio`.
     """
     mach = np.asarray(mach, dtype=float)
     cl = np.asarray(cl, dtype=float)
     factor = prandtl_glauert_factor(mach) if prandtl_glauert else 1.0
-    if korn is None:
-        mach_dd = korn_mach_dd(cl, sweep_rad, technology_factor, thickness_ratio, korn_slope)
-    else:
-        mach_dd = korn[0] - korn[1] * cl
+    mach_dd = korn_mach_dd(cl, sweep_rad, technology_factor, thickness_ratio, korn_slope, korn)
     mach_cr = critical_mach_from_mdd(mach_dd, lock_m, lock_z, drag_rise_slope)
     wave = lock_wave_drag(mach, mach_cr, cl, lock_m, lock_z, lift_factor_f)
     wave = np.where(wave_drag, wave, 0.0)

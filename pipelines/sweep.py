@@ -39,11 +39,11 @@ from mrc_core.cruise import (
     conditions,
     cost_ratio,
     evaluate_at_mach,
-    korn_constants,
     resolve_backend,
     solve_envelope,
     solve_speeds_many,
 )
+from mrc_core.drag import korn_constants
 from mrc_core.solver import Root
 from mrc_core.units import FT_TO_M
 
@@ -318,7 +318,7 @@ def _gathered_constants(spec: Spec, cond, altitude_index, sweep_index):
     atm = Atmosphere(**{name: np.asarray(v)[altitude_index] for name, v in vars(atm).items()})
     sweep_rad = np.radians(np.asarray(spec.axes["sweep_deg"], dtype=np.float64))
     tech, tc = cond.technology_factor.flat[0], cond.thickness_ratio.flat[0]
-    korn = korn_constants(sweep_rad, tech, tc, cond.aircraft)
+    korn = korn_constants(sweep_rad, tech, tc, cond.aircraft.korn_slope)
     return atm, tuple(np.asarray(v)[sweep_index] for v in korn)
 
 
@@ -413,8 +413,7 @@ def run_chunk(plan: Plan, index: int) -> dict:
     """Compute, validate and commit one chunk (the unit of work on Dask workers)."""
     started = time.perf_counter()
     chunk = plan.chunks[index]
-    points, econ = compute_chunk(plan, chunk)
-    return commit_chunk(plan, chunk, points, econ, started)
+    return commit_solved(plan, chunk, solve_chunk(plan, chunk), started)
 
 
 # ---------------------------------------------------------------------------------------------
