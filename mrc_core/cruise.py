@@ -230,6 +230,13 @@ class Model:
             * sigma**cond.engine.thrust_sigma_exponent
         )
 
+    @cached_property
+    def fused_field_terms(self) -> tuple:
+        """The per-condition terms of the fused point-field evaluation (`fields_kernel`)."""
+        from .fields_kernel import condition_terms
+
+        return condition_terms(self)
+
 
 def build_model(cond: Conditions, atmosphere: Atmosphere | None = None, korn=None) -> Model:
     """Atmosphere, lift constant k, Korn/Lock constants and fuel-law scale for each point.
@@ -400,19 +407,49 @@ _CACHED_FIELDS = frozenset({"mach", "cl", "cd", "thrust_margin_lb"})  # attribut
 
 
 def evaluate_at_mach(
-    model: Model, mach, root: Root | None = None, fields=POINT_FIELDS
+    model: Model,
+    mach,
+    root: Root | None = None,
+    fields=POINT_FIELDS,
+    backend: str = "auto",
+    per_condition_last: bool = False,
 ) -> dict[str, np.ndarray]:
     """The point fields (default: all of POINT_FIELDS) at the given Mach; NaN where Mach is NaN.
 
     Only the requested `fields` and what they depend on are computed. `root` supplies
     `converged` and `iterations` (without it: converged where Mach is finite, 0 iterations).
+    With `per_condition_last`, `mach` (and `root`) have the conditions' shape plus a last axis
+    of Mach numbers per condition (a sweep's cost indices), which the results keep.
+    On the numba backend the drag, thrust, fuel and range fields come out of one fused pass
+    (`fields_kernel`), the same operations as this numpy path (agreeing to rounding of pow).
     """
     unknown = [name for name in fields if name not in POINT_FIELDS]
     if unknown:
         raise ValueError(f"fields: unknown point field(s) {unknown}; valid: {list(POINT_FIELDS)}")
+    numba = resolve_backend(backend) == "numba"
+    if per_condition_last and np.shape(mach)[:-1] != model.cond.shape:
+        raise ValueError(
+            f"mach shape {np.shape(mach)}: expected the conditions' {model.cond.shape} + (count,)"
+        )
+    if per_condition_last and not numba:  # the last axis first: plain broadcasting
+        moved = None if root is None else Root(*(np.moveaxis(a, -1, 0) for a in root))
+        first = evaluate_at_mach(model, np.moveaxis(mach, -1, 0), moved, fields, backend)
+        return {name: np.moveaxis(value, 0, -1) for name, value in first.items()}
     at = _FieldsAtMach(model, mach, root)
-    shape = np.broadcast_shapes(at.mach.shape, model.cond.shape)
-    return {name: np.broadcast_to(at.field(name), shape) for name in fields}
+    shape = (
+        at.mach.shape
+        if per_condition_last
+        else np.broadcast_shapes(at.mach.shape, model.cond.shape)
+    )
+    fused = {}
+    if numba:
+        from .fields_kernel import evaluate_fields
+
+        fused = evaluate_fields(model, at.mach, fields, FEASIBILITY_RTOL, per_condition_last)
+    return {
+        name: fused[name] if name in fused else np.broadcast_to(at.field(name), shape)
+        for name in fields
+    }
 
 
 def resolve_backend(backend: str) -> str:
@@ -537,12 +574,15 @@ def cruise_points(
     model = build_model(cond)
     ratio = None if ci is None else cost_ratio(model, ci, cost_index_unit)
     roots = solve_speeds(model, ratio, backend)
-    result = {name: evaluate_at_mach(model, roots[name].mach, roots[name]) for name in roots}
+    result = {
+        name: evaluate_at_mach(model, roots[name].mach, roots[name], backend=backend)
+        for name in roots
+    }
     if "md" in points or "max_level" in points:
         for name, root in solve_envelope(model, backend).items():
-            result[name] = evaluate_at_mach(model, root.mach, root)
+            result[name] = evaluate_at_mach(model, root.mach, root, backend=backend)
     if at is not None:
-        result["at_mach"] = evaluate_at_mach(model, at)
+        result["at_mach"] = evaluate_at_mach(model, at, backend=backend)
     order = [
         p for p in OPERATING_POINTS if p in result and (p in points or p in ("econ", "at_mach"))
     ]

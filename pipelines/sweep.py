@@ -14,6 +14,7 @@ worker sees); only chunk numbers, paths and counts travel back to the driver.
 """
 
 import fcntl
+import gc
 import json
 import os
 import re
@@ -29,12 +30,17 @@ from functools import lru_cache
 from importlib import metadata
 from pathlib import Path
 
-import numpy as np
-import polars as pl
-import pyarrow.parquet as pq
+# numba's OpenMP threads sleep between kernels instead of spinning: the sweep writes chunk k
+# on a second thread while chunk k+1 is solved, and spinning threads took its CPU (≈ 8 % of a
+# study's). Read when numba first starts its threads; a user's own setting wins.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-from mrc_core.atmosphere import Atmosphere, isa
-from mrc_core.cruise import (
+import numpy as np  # noqa: E402
+import polars as pl  # noqa: E402
+import pyarrow.parquet as pq  # noqa: E402
+
+from mrc_core.atmosphere import Atmosphere, isa  # noqa: E402
+from mrc_core.cruise import (  # noqa: E402
     build_model,
     conditions,
     cost_ratio,
@@ -43,13 +49,13 @@ from mrc_core.cruise import (
     solve_envelope,
     solve_speeds_many,
 )
-from mrc_core.drag import korn_constants
-from mrc_core.solver import Root
-from mrc_core.units import FT_TO_M
+from mrc_core.drag import korn_constants  # noqa: E402
+from mrc_core.solver import Root  # noqa: E402
+from mrc_core.units import FT_TO_M  # noqa: E402
 
-from . import schemas
-from .schemas import AXIS_ORDER, FIXED_COLUMNS, INPUT_COLUMNS, PARTITION_KEYS
-from .spec import Spec, SpecError, estimate_bytes, load_spec
+from . import schemas  # noqa: E402
+from .schemas import AXIS_ORDER, FIXED_COLUMNS, INPUT_COLUMNS, PARTITION_KEYS  # noqa: E402
+from .spec import Spec, SpecError, estimate_bytes, load_spec  # noqa: E402
 
 FORMAT = "mrc-sweep"
 FORMAT_VERSION = 1
@@ -203,7 +209,7 @@ class SolvedChunk:
     axes: dict
     fixed: dict
     point_fields: dict  # MRC/LRC/max-level → {field: values} for the kept columns
-    econ_fields: list  # per cost index, {field: values} for the kept ECON columns
+    econ_fields: dict  # {field: (points, cost indices) values} for the kept ECON columns
 
 
 def solve_chunk(plan: Plan, chunk: Chunk) -> SolvedChunk:
@@ -240,13 +246,14 @@ def solve_chunk(plan: Plan, chunk: Chunk) -> SolvedChunk:
     if wanted["max_level"]:
         roots["max_level"] = solve_envelope(model, backend)["max_level"]
     points = [pt for pt, cols in wanted.items() if cols]
-    econ_names = [schemas.field_of(c) for c in spec.econ_columns]
     jobs = [(roots[pt], [schemas.field_of(c) for c in wanted[pt]]) for pt in points]
-    jobs += [(root, econ_names) for root in econ_roots]  # none without econ columns
-    values = _evaluate_jobs(model, jobs)
-    return SolvedChunk(
-        ids, axes, fixed, dict(zip(points, values, strict=False)), values[len(points) :]
-    )
+    values = _evaluate_jobs(model, jobs, backend)
+    econ_fields = {}
+    if econ_roots and spec.econ_columns:  # one row per point and cost index, point-major
+        stacked = Root(*(np.stack([getattr(r, f) for r in econ_roots], 1) for f in Root._fields))
+        econ_names = [schemas.field_of(c) for c in spec.econ_columns]
+        econ_fields = evaluate_at_mach(model, stacked.mach, stacked, econ_names, backend, True)
+    return SolvedChunk(ids, axes, fixed, dict(zip(points, values, strict=True)), econ_fields)
 
 
 def _axis_positions(start: int, n: int, shape) -> tuple[np.ndarray, ...]:
@@ -299,8 +306,7 @@ def chunk_tables(plan: Plan, chunk: Chunk, solved: SolvedChunk):
     ]
     for column in spec.econ_columns:
         name = schemas.field_of(column)
-        stacked = np.stack([f[name] for f in solved.econ_fields], axis=1).reshape(-1)
-        econ_series.append(_output_series(column, stacked))
+        econ_series.append(_output_series(column, solved.econ_fields[name].reshape(-1)))
     return points, pl.DataFrame(econ_series)
 
 
@@ -322,7 +328,7 @@ def _gathered_constants(spec: Spec, cond, altitude_index, sweep_index):
     return atm, tuple(np.asarray(v)[sweep_index] for v in korn)
 
 
-def _evaluate_jobs(model, jobs) -> list[dict]:
+def _evaluate_jobs(model, jobs, backend) -> list[dict]:
     """`evaluate_at_mach` for each (root, field names) job, in order. Jobs asking for the same
     fields are evaluated in one call on their stacked Mach numbers, so the per-condition
     terms (Korn, thrust lapse with altitude, ...) are computed once for all of them."""
@@ -332,7 +338,7 @@ def _evaluate_jobs(model, jobs) -> list[dict]:
     results: list = [None] * len(jobs)
     for names, members in groups.items():
         stacked = Root(*(np.stack([getattr(jobs[j][0], f) for j in members]) for f in Root._fields))
-        fields = evaluate_at_mach(model, stacked.mach, stacked, names)
+        fields = evaluate_at_mach(model, stacked.mach, stacked, names, backend)
         for row, j in enumerate(members):
             results[j] = {name: value[row] for name, value in fields.items()}
     return results
@@ -709,7 +715,11 @@ def _execute_dask(plan: Plan, pending: list[int], on_done, workers=None, schedul
             processes=True,
             dashboard_address=None,
             host="127.0.0.1",
-            env={"NUMBA_NUM_THREADS": threads, "POLARS_MAX_THREADS": threads},
+            env={
+                "NUMBA_NUM_THREADS": threads,
+                "POLARS_MAX_THREADS": threads,
+                "OMP_WAIT_POLICY": os.environ["OMP_WAIT_POLICY"],
+            },
         )
         client = Client(cluster)
     try:
@@ -827,6 +837,7 @@ def _run(plan: Plan, manifest, done, workers, scheduler, backend, quiet, progres
             _write_json(out / MANIFEST, manifest)
             last_flush[0] = time.perf_counter()
 
+    gc.freeze()  # the imported libraries' objects: the collector no longer walks them per chunk
     try:
         if pending and (workers or scheduler):
             _execute_dask(plan, pending, on_done, workers=workers, scheduler=scheduler)

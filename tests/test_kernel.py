@@ -304,3 +304,101 @@ def test_fast_path_result_does_not_depend_on_the_other_points(law):
                 part["econ"][k],
                 f"econ {k}",
             )
+
+
+def _fields_agree(reference, fused, label):
+    """Same shapes, dtypes, NaN pattern and flags; floats within 1e-15 relative (the fused pass
+    repeats the numpy path's operations in its order: only pow may round differently)."""
+    from mrc_core.cruise import POINT_FIELDS
+
+    assert list(fused) == list(reference)
+    for name in reference:
+        ref, got = np.asarray(reference[name]), np.asarray(fused[name])
+        assert got.shape == ref.shape and got.dtype == ref.dtype, (label, name)
+        if ref.dtype.kind != "f":
+            np.testing.assert_array_equal(got, ref, err_msg=f"{label} {name}")
+            continue
+        np.testing.assert_array_equal(np.isnan(got), np.isnan(ref), err_msg=f"{label} {name}")
+        np.testing.assert_allclose(got, ref, rtol=1e-15, atol=0.0, err_msg=f"{label} {name}")
+    assert set(reference) <= set(POINT_FIELDS)
+
+
+@pytest.mark.parametrize("law", ["a", "b", "c", "d"])
+def test_fused_point_fields_equal_the_numpy_path(law):
+    """`evaluate_at_mach` on the numba backend (`fields_kernel`) against the numpy path, every
+    field: Mach across the wave-drag onset and beyond the thrust limit, NaN Mach (a root that
+    did not converge), wave drag on and off per point, and the Prandtl–Glauert polar."""
+    from mrc_core.cruise import evaluate_at_mach
+
+    rng = np.random.default_rng(11)
+    n = 400
+    for prandtl_glauert in (False, True):
+        cond = conditions(
+            fuel_law=law,
+            prandtl_glauert=prandtl_glauert,
+            weight_lb=rng.uniform(150e3, 500e3, n),
+            altitude_ft=rng.uniform(5e3, 45e3, n),
+            sweep_deg=rng.uniform(15.0, 40.0, n),
+            wave_drag=rng.uniform(size=n) < 0.7,
+        )
+        model = build_model(cond)
+        mach = rng.uniform(0.3, 0.97, (3, n))
+        mach[1, ::9] = np.nan
+        reference = evaluate_at_mach(model, mach, backend="numpy")
+        fused = evaluate_at_mach(model, mach, backend="numba")
+        _fields_agree(reference, fused, f"law {law} PG {prandtl_glauert}")
+        wave = reference["cd_wave"][np.isfinite(mach)]
+        assert np.any(wave > 0.0) and np.any(wave == 0.0)  # both sides of the onset
+        margin = reference["thrust_margin_lb"][np.isfinite(mach)]
+        assert np.any(margin > 0.0) and np.any(margin < 0.0)  # both sides of the thrust limit
+
+
+def test_fused_point_fields_shapes_subsets_and_lock_exponents():
+    """Broadcasting as numpy does (conditions on trailing axes or not, scalar Mach or
+    condition, empty), a subset of fields in the caller's order, non-integer and integer m."""
+    from mrc_core.cruise import evaluate_at_mach
+
+    base = load_aircraft()
+    for m in (4.0, 3.5, 2.0):
+        aircraft = dataclasses.replace(base, lock_exponent_m=m)
+        per_point = build_model(conditions(aircraft, weight_lb=np.linspace(3e5, 5e5, 7)))
+        column = build_model(conditions(aircraft, weight_lb=np.linspace(3e5, 5e5, 4)[:, None]))
+        single = build_model(conditions(aircraft))
+        cases = [
+            (per_point, np.linspace(0.7, 0.9, 7)),
+            (per_point, np.linspace(0.7, 0.9, 14).reshape(2, 7)),
+            (per_point, np.linspace(0.7, 0.9, 5)[:, None]),  # → (5, 7)
+            (per_point, 0.84),
+            (column, np.linspace(0.7, 0.9, 3)),  # conditions (4, 1): not the trailing axes
+            (single, np.linspace(0.6, 0.95, 9)),
+            (single, 0.84),
+            (per_point, np.zeros((0, 7))),
+        ]
+        for model, mach in cases:
+            for fields in (None, ("thrust_feasible", "range_nm", "mach", "cd_wave")):
+                kwargs = {} if fields is None else {"fields": fields}
+                reference = evaluate_at_mach(model, mach, backend="numpy", **kwargs)
+                fused = evaluate_at_mach(model, mach, backend="numba", **kwargs)
+                _fields_agree(reference, fused, f"m {m} mach shape {np.shape(mach)}")
+
+
+def test_fused_point_fields_per_condition_last_axis():
+    """`per_condition_last`: Mach numbers per condition on a last axis (a sweep's cost indices,
+    one table row per point and cost index) give the fields of each column evaluated alone,
+    on both backends, with the root's flags and iterations carried along."""
+    from mrc_core.cruise import evaluate_at_mach
+    from mrc_core.solver import Root
+
+    model, _ = _random_model("hbpr", "d", True, seed=5, n=50)
+    rng = np.random.default_rng(2)
+    mach = rng.uniform(0.6, 0.9, (50, 3))
+    mach[4, 1] = np.nan
+    root = Root(mach, np.isfinite(mach), rng.integers(1, 9, (50, 3)))
+    for backend in ("numpy", "numba"):
+        both = evaluate_at_mach(model, mach, root, backend=backend, per_condition_last=True)
+        for k in range(3):
+            column = Root(mach[:, k], root.converged[:, k], root.iterations[:, k])
+            alone = evaluate_at_mach(model, mach[:, k], column, backend="numpy")
+            _fields_agree(alone, {name: v[:, k] for name, v in both.items()}, f"{backend} {k}")
+        with pytest.raises(ValueError, match=r"mach shape \(3, 50\): expected"):
+            evaluate_at_mach(model, mach.T, backend=backend, per_condition_last=True)

@@ -59,7 +59,7 @@ def brute_force_mrc(model):
     low, high = 0.2, M_HI
     for points in (4001, 2001, 2001):
         grid = np.linspace(low, high, points)
-        sar = evaluate_at_mach(model, grid)["sar_nm_per_1000lb"]
+        sar = evaluate_at_mach(model, grid, backend="numpy")["sar_nm_per_1000lb"]
         best = int(np.nanargmax(sar))
         step = grid[1] - grid[0]
         low, high = max(grid[best] - 2 * step, 0.2), min(grid[best] + 2 * step, M_HI)
@@ -84,8 +84,8 @@ def test_mrc_matches_brute_force_and_dominates(airplane, inputs):
         return
     assert abs(float(mrc.mach) - brute) <= 2e-6
     mach_grid = np.linspace(0.2, M_HI, 1501)
-    sar_grid = evaluate_at_mach(model, mach_grid)["sar_nm_per_1000lb"]
-    sar_mrc = float(evaluate_at_mach(model, mrc.mach)["sar_nm_per_1000lb"])
+    sar_grid = evaluate_at_mach(model, mach_grid, backend="numpy")["sar_nm_per_1000lb"]
+    sar_mrc = float(evaluate_at_mach(model, mrc.mach, backend="numpy")["sar_nm_per_1000lb"])
     assert sar_mrc >= np.nanmax(sar_grid) * (1 - 1e-12)
 
 
@@ -97,7 +97,9 @@ def test_lrc_faster_and_wave_free_mrc_not_slower(airplane, inputs):
     lrc = solve_lrc(model.params, model.cond.wave, mrc)
     if lrc.converged:
         assert lrc.mach > mrc.mach
-        sar = evaluate_at_mach(model, np.array([mrc.mach, lrc.mach]))["sar_nm_per_1000lb"]
+        sar = evaluate_at_mach(model, np.array([mrc.mach, lrc.mach]), backend="numpy")[
+            "sar_nm_per_1000lb"
+        ]
         assert abs(sar[1] / sar[0] - 0.99) < 1e-9
     free_model = model_for(airplane, {**inputs, "wave_drag": False})
     wave_model = model_for(airplane, {**inputs, "wave_drag": True})
