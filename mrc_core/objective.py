@@ -80,13 +80,17 @@ def drag_ratio_jet(mach, p, wave):
     q = p.cd0 * mach * mach + p.k_camber * p.k + p.k_induced * kk * inv2
     q1 = 2.0 * p.cd0 * mach - 2.0 * p.k_induced * kk * inv2 * inv
     q2 = 2.0 * p.cd0 + 6.0 * p.k_induced * kk * inv2 * inv2
-    # optional Prandtl–Glauert factor g = 1/√(1−M²) on the parabolic part
-    s = 1.0 - mach * mach
-    root = s**0.5
+    # optional Prandtl–Glauert factor g = 1/√(1−M²) on the parabolic part (g = 1, g' = g'' = 0
+    # without it: the same numbers for M < 1 as the general terms with pg = 0, at less cost)
     pg = p.prandtl_glauert
-    g = 1.0 + pg * (1.0 / root - 1.0)
-    g1 = pg * mach / (s * root)
-    g2 = pg * (1.0 / (s * root) + 3.0 * mach * mach / (s * s * root))
+    if pg == 0.0:
+        g, g1, g2 = 1.0, 0.0, 0.0
+    else:
+        s = 1.0 - mach * mach
+        root = s**0.5
+        g = 1.0 + pg * (1.0 / root - 1.0)
+        g1 = pg * mach / (s * root)
+        g2 = pg * (1.0 / (s * root) + 3.0 * mach * mach / (s * s * root))
     # Lock wave drag C_Dw = z·x^m for x > 0 (eq 10); its share of R is C_Dw·M²
     x = wave_bracket(mach, p)
     x1 = 1.0 - 2.0 * p.e * p.k * inv2 * inv - p.f_sqrt_k * inv2
