@@ -36,7 +36,9 @@ A points part file carries its partition keys as columns as well, so one read al
 the econ parts, three or more rows per point, leave them to the path (writing the two constant
 string columns again would cost a tenth of a sweep's time). Read the tables as hive datasets:
 polars with `hive_partitioning=True, hive_schema=HIVE_SCHEMA` (the keys as strings, whatever
-the engine's name), pyarrow with `partitioning="hive"`. `econ_schema` validates such a read.
+the engine's name), pyarrow with `partitioning="hive"`. `econ_schema` validates such a read;
+the sweep checks each econ part as written, `econ_schema(...).remove_columns(PARTITION_KEYS)`
+(the keys are checked in the chunk's points part).
 """
 
 import numpy as np

@@ -297,12 +297,9 @@ def chunk_tables(plan: Plan, chunk: Chunk, solved: SolvedChunk):
     if not plan.has_econ:
         return points, None
     cis = spec.cost_index
-    rows = chunk.rows * len(cis)
-    econ_series = [
+    econ_series = [  # the partition keys are in the part's path only (see `schemas`)
         pl.Series("point_id", np.repeat(solved.ids, len(cis))),
         pl.Series("cost_index", np.tile(np.asarray(cis, dtype=np.float64), chunk.rows)),
-        _constant("engine", chunk.engine, rows, pl.String),
-        _constant("fuel_law", chunk.fuel_law, rows, pl.String),
     ]
     for column in spec.econ_columns:
         name = schemas.field_of(column)
@@ -353,7 +350,8 @@ def _schemas(spec: Spec):
     if key not in _SCHEMAS:
         _SCHEMAS.clear()
         points = schemas.points_schema(spec.columns, spec)
-        econ = schemas.econ_schema(spec.columns, spec)
+        # an econ part without the partition keys (its chunk's points part has them)
+        econ = schemas.econ_schema(spec.columns, spec).remove_columns(list(PARTITION_KEYS))
         _SCHEMAS[key] = {
             "points": (points, schemas.one_pass_schema(points)),
             "econ": (econ, schemas.one_pass_schema(econ, schemas.econ_rules(spec))),
@@ -395,8 +393,7 @@ def commit_chunk(plan: Plan, chunk: Chunk, points, econ, started: float) -> dict
     out = Path(plan.out)
     size = 0
     if econ is not None:
-        econ_part = econ.drop(PARTITION_KEYS)
-        size += _write_atomic(econ_part, out / plan.relative_path(ECON_DIR, chunk))
+        size += _write_atomic(econ, out / plan.relative_path(ECON_DIR, chunk))
     size += _write_atomic(points, out / plan.relative_path(POINTS_DIR, chunk))
     return {
         "index": chunk.index,

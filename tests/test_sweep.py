@@ -16,6 +16,7 @@ from pipelines.cli import main as pipeline_main
 from pipelines.schemas import (
     ECON_COLUMNS,
     OUTPUT_COLUMNS,
+    PARTITION_KEYS,
     econ_schema,
     one_pass_schema,
     points_schema,
@@ -176,8 +177,8 @@ def test_one_pass_validation_agrees_with_the_schemas(small_sweep):
     spec_path, out = small_sweep
     spec = load_spec(spec_path)
     points = read_table(out).sort("point_id")
-    econ = read_table(out, "econ").sort("point_id", "cost_index")
-    tables = {"points": points, "econ": econ}
+    econ = read_table(out, "econ").sort("point_id", "cost_index").drop(PARTITION_KEYS)
+    tables = {"points": points, "econ": econ}  # an econ part as written: keys in its path
     for which, table in tables.items():
         full, fast = sweep_module._schemas(spec)[which]
         fast.validate(table)
