@@ -20,6 +20,9 @@ from .atmosphere import GAMMA
 from .drag import drag_rise_offset
 from .units import KT_TO_M_S, LB_TO_N, NM_TO_M, SPEED_UNITS_M_S
 
+# numba's on-disk cache is keyed on this file alone; the constants compiled in come from these
+# modules (see kernel.COMPILED_FROM)
+COMPILED_FROM = {"units.py": "e820bd20177a160a", "atmosphere.py": "4512ce7c7109a3c9"}
 # fields the kernel computes, in its output rows: floats, then flags
 FLOAT_FIELDS = (
     "tas_kt",

@@ -402,3 +402,22 @@ def test_fused_point_fields_per_condition_last_axis():
             _fields_agree(alone, {name: v[:, k] for name, v in both.items()}, f"{backend} {k}")
         with pytest.raises(ValueError, match=r"mach shape \(3, 50\): expected"):
             evaluate_at_mach(model, mach.T, backend=backend, per_condition_last=True)
+
+
+@pytest.mark.parametrize("module", ["kernel", "fields_kernel"])
+def test_compiled_modules_name_the_sources_they_freeze(module):
+    """numba caches a compiled kernel by its own file only: each kernel module records the
+    digests of the modules whose functions and constants it compiles in, so that a change
+    there (a new TOLERANCE, an edited objective) must touch the kernel's file, and the stale
+    cached kernels are rebuilt instead of silently reused."""
+    import hashlib
+    import importlib
+    from pathlib import Path
+
+    compiled = importlib.import_module(f"mrc_core.{module}")
+    package = Path(compiled.__file__).parent
+    for name, digest in compiled.COMPILED_FROM.items():
+        actual = hashlib.sha256((package / name).read_bytes()).hexdigest()[:16]
+        assert actual == digest, (
+            f"{name} changed: set {module}.COMPILED_FROM[{name!r}] = {actual!r}"
+        )
