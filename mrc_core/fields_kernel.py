@@ -185,8 +185,8 @@ def evaluate_fields(model, mach, fields, feasibility_rtol, per_condition_last=Fa
     else:
         shape = np.broadcast_shapes(mach.shape, cond.shape)
     size = math.prod(shape)
-    floats = [f for f in fields if f in FLOAT_FIELDS]
-    flags = [f for f in fields if f in FLAG_FIELDS]
+    floats = list(dict.fromkeys(f for f in fields if f in FLOAT_FIELDS))  # each once, in order
+    flags = list(dict.fromkeys(f for f in fields if f in FLAG_FIELDS))
     if size == 0 or not (floats or flags):  # nothing to compute (Mach and flags only, say)
         return {f: np.empty(shape, dtype=bool if f in flags else float) for f in floats + flags}
     ncond = math.prod(cond.shape)

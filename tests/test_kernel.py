@@ -375,7 +375,8 @@ def test_fused_point_fields_shapes_subsets_and_lock_exponents():
             (per_point, np.zeros((0, 7))),
         ]
         for model, mach in cases:
-            for fields in (None, ("thrust_feasible", "range_nm", "mach", "cd_wave")):
+            subset = ("thrust_feasible", "range_nm", "mach", "cd_wave", "range_nm")
+            for fields in (None, subset):  # a subset in the caller's order, a field twice
                 kwargs = {} if fields is None else {"fields": fields}
                 reference = evaluate_at_mach(model, mach, backend="numpy", **kwargs)
                 fused = evaluate_at_mach(model, mach, backend="numba", **kwargs)
