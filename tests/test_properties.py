@@ -8,6 +8,7 @@ modules), not from the solver's objective functions.
 from dataclasses import replace
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -123,3 +124,20 @@ def test_econ_mach_non_decreasing_in_cost_index(airplane, inputs, cost_indices):
     assert all(b >= a - 1e-12 for a, b in zip(machs, machs[1:], strict=False))
     if mrc.converged and min(cost_indices) == 0.0:
         assert machs[0] == float(mrc.mach)
+
+
+@PROPERTY_SETTINGS
+@given(airplanes, flight, st.lists(st.floats(0.2, 0.99), min_size=1, max_size=40))
+def test_fused_point_fields_equal_the_model_functions(airplane, inputs, machs):
+    """The numba pass (`fields_kernel`) against the drag, thrust, fuel and range modules: every
+    field, for random airplanes (non-integer Lock exponents too) and Mach numbers."""
+    pytest.importorskip("numba")
+    model = model_for(airplane, inputs)
+    mach = np.array(machs)
+    reference = evaluate_at_mach(model, mach, backend="numpy")
+    fused = evaluate_at_mach(model, mach, backend="numba")
+    for name, value in reference.items():
+        if value.dtype.kind == "f":
+            np.testing.assert_allclose(fused[name], value, rtol=1e-15, atol=0.0, err_msg=name)
+        else:
+            np.testing.assert_array_equal(fused[name], value, err_msg=name)
