@@ -834,13 +834,16 @@ def _run(plan: Plan, manifest, done, workers, scheduler, backend, quiet, progres
             _write_json(out / MANIFEST, manifest)
             last_flush[0] = time.perf_counter()
 
-    gc.freeze()  # the imported libraries' objects: the collector no longer walks them per chunk
+    # the objects alive now (imported libraries, ...) are left out of the collector's passes
+    # during the run, and handed back to it afterwards
+    gc.freeze()
     try:
         if pending and (workers or scheduler):
             _execute_dask(plan, pending, on_done, workers=workers, scheduler=scheduler)
         elif pending:
             _execute_in_process(plan, pending, on_done)
     finally:
+        gc.unfreeze()
         bar.close()
         run["finished"] = _now()
         run["seconds"] = round(time.perf_counter() - started, 3)
