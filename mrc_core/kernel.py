@@ -1119,10 +1119,11 @@ def fallback_mask(params: Params, wave, cost_ratio=None, *, lrc=True) -> np.ndar
 
 
 def warm_up() -> None:
-    """Compile (or load from numba's on-disk cache) every kernel of this module, including the
-    robust fallback that only points failing the fast path's checks reach, so that no later
-    call pays a compile. The first run on a machine takes a few minutes; later ones < 1 s."""
-    from .cruise import build_model, conditions, cost_ratio, thrust_coefficients
+    """Compile (or load from numba's on-disk cache) every kernel of this module and of
+    `fields_kernel`, including the robust fallback that only points failing the fast path's
+    checks reach, so that no later call pays a compile. The first run on a machine takes a few
+    minutes; later ones < 1 s."""
+    from .cruise import build_model, conditions, cost_ratio, evaluate_at_mach, thrust_coefficients
 
     # the Prandtl–Glauert polar always takes the robust fallback, so it compiles that path too
     for prandtl_glauert in (False, True):
@@ -1134,5 +1135,6 @@ def warm_up() -> None:
         solve_mrc_lrc_econ(params, wave, ratio)
         solve_mrc_lrc_econ(params, wave, None, lrc=False)
         solve_mrc_lrc_econ_multi(params, wave, [ratio, 2.0 * ratio])
+        evaluate_at_mach(model, np.array([0.8, 0.82]), backend="numba")  # `fields_kernel`
     solve_mrc_lrc_econ_robust(params, wave, ratio)
     solve_min_drag_max_level(params, wave, thrust_coefficients(model))

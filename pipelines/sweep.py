@@ -30,17 +30,12 @@ from functools import lru_cache
 from importlib import metadata
 from pathlib import Path
 
-# numba's OpenMP threads sleep between kernels instead of spinning: the sweep writes chunk k
-# on a second thread while chunk k+1 is solved, and spinning threads took its CPU (≈ 8 % of a
-# study's). Read when numba first starts its threads; a user's own setting wins.
-os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+import numpy as np
+import polars as pl
+import pyarrow.parquet as pq
 
-import numpy as np  # noqa: E402
-import polars as pl  # noqa: E402
-import pyarrow.parquet as pq  # noqa: E402
-
-from mrc_core.atmosphere import Atmosphere, isa  # noqa: E402
-from mrc_core.cruise import (  # noqa: E402
+from mrc_core.atmosphere import Atmosphere, isa
+from mrc_core.cruise import (
     build_model,
     conditions,
     cost_ratio,
@@ -49,13 +44,13 @@ from mrc_core.cruise import (  # noqa: E402
     solve_envelope,
     solve_speeds_many,
 )
-from mrc_core.drag import korn_constants  # noqa: E402
-from mrc_core.solver import Root  # noqa: E402
-from mrc_core.units import FT_TO_M  # noqa: E402
+from mrc_core.drag import korn_constants
+from mrc_core.solver import Root
+from mrc_core.units import FT_TO_M
 
-from . import schemas  # noqa: E402
-from .schemas import AXIS_ORDER, FIXED_COLUMNS, INPUT_COLUMNS, PARTITION_KEYS  # noqa: E402
-from .spec import Spec, SpecError, estimate_bytes, load_spec  # noqa: E402
+from . import schemas
+from .schemas import AXIS_ORDER, FIXED_COLUMNS, INPUT_COLUMNS, PARTITION_KEYS
+from .spec import Spec, SpecError, estimate_bytes, load_spec
 
 FORMAT = "mrc-sweep"
 FORMAT_VERSION = 1
