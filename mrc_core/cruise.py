@@ -220,15 +220,13 @@ class Model:
 
     @cached_property
     def thrust_static_n(self) -> np.ndarray:
-        """n_e·T_rated·σ^s (eq 24), computed on first use (only thrust fields need it)."""
+        """n_e·T_rated·σ^s (eq 24), computed on first use (only thrust fields need it), in the
+        order of `thrust.thrust_available_n`'s product, so that T_a = this × the speed lapse
+        to the bit."""
         cond = self.cond
-        sigma = self.atmosphere.sigma
-        return (
-            cond.engines_operating
-            * cond.rating_thrust_lb
-            * LB_TO_N
-            * sigma**cond.engine.thrust_sigma_exponent
-        )
+        static_n = cond.rating_thrust_lb * LB_TO_N
+        sigma = np.asarray(self.atmosphere.sigma)
+        return cond.engines_operating * static_n * sigma**cond.engine.thrust_sigma_exponent
 
     @cached_property
     def fused_field_terms(self) -> tuple:

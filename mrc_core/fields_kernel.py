@@ -17,31 +17,19 @@ import numpy as np
 from numba import njit, prange
 
 from .atmosphere import GAMMA
+from .cruise import POINT_FIELDS
 from .drag import drag_rise_offset
+from .kernel import flat_read_only
 from .units import KT_TO_M_S, LB_TO_N, NM_TO_M, SPEED_UNITS_M_S
 
 # numba's on-disk cache is keyed on this file alone; the constants compiled in come from these
 # modules (see kernel.COMPILED_FROM)
 COMPILED_FROM = {"units.py": "e820bd20177a160a", "atmosphere.py": "4512ce7c7109a3c9"}
-# fields the kernel computes, in its output rows: floats, then flags
-FLOAT_FIELDS = (
-    "tas_kt",
-    "sar_nm_per_1000lb",
-    "range_nm",
-    "fuel_flow_lb_per_h",
-    "cl",
-    "cd",
-    "cd_parasitic",
-    "cd_induced",
-    "cd_wave",
-    "wave_drag_fraction",
-    "mach_cr",
-    "mach_dd",
-    "drag_lb",
-    "thrust_available_lb",
-    "thrust_margin_lb",
-)
 FLAG_FIELDS = ("thrust_feasible", "above_mmo")
+# the float fields the kernel computes, in POINT_FIELDS' order: that of its `_store` rows
+FLOAT_FIELDS = tuple(
+    f for f in POINT_FIELDS if f not in (*FLAG_FIELDS, "mach", "converged", "iterations")
+)
 _HALF_GAMMA = 0.5 * GAMMA
 _BLOCK = 2048
 _LAW_C, _LAW_D = 2, 3  # fuel.FUEL_LAW_CODES: φ = M^n, (1+M)^n; 1 for (a), (b)
@@ -121,48 +109,42 @@ def _point_fields(m, c, t, per, scalars, law, integer_m, out, out_flags, rows, r
 
 @njit(parallel=True, error_model="numpy", cache=True, nogil=True)
 def _fields_kernel(
-    mach, ncond, repeat, per, scalars, law, integer_m, out, out_flags, rows, rows_flags
+    mach, size, ncond, repeat, per, scalars, law, integer_m, out, out_flags, rows, rows_flags
 ):
-    """Every field at each Mach; per[q] are the per-condition arrays (length 1 or ncond), the
-    condition of element t is t // repeat % ncond. rows[f] is field f's output row (−1: not
-    wanted)."""
+    """Every field at each of `size` Mach numbers (`mach` and per[q], the per-condition arrays,
+    of length 1 when shared); the condition of element t is t // repeat % ncond. rows[f] is
+    field f's output row (−1: not wanted)."""
     per_row = (ncond + _BLOCK - 1) // _BLOCK
-    for b in prange((mach.shape[0] // (ncond * repeat)) * per_row):
+    for b in prange((size // (ncond * repeat)) * per_row):
         base = (b // per_row) * ncond
         c_start = (b % per_row) * _BLOCK
         for c in range(c_start, min(c_start + _BLOCK, ncond)):
             for t in range((base + c) * repeat, (base + c + 1) * repeat):
                 _point_fields(
-                    mach[t], c, t, per, scalars, law, integer_m, out, out_flags, rows, rows_flags
+                    _at(mach, t),
+                    c,
+                    t,
+                    per,
+                    scalars,
+                    law,
+                    integer_m,
+                    out,
+                    out_flags,
+                    rows,
+                    rows_flags,
                 )
-
-
-def _read_only(a):
-    """A read-only view: every call then has the same argument types (one specialisation)."""
-    view = a.view()
-    view.flags.writeable = False
-    return view
-
-
-def _per_condition(value, shape, size):
-    """A per-condition array as a flat float64 array: length 1 if shared, else `size`."""
-    a = np.asarray(value, dtype=np.float64)
-    if a.size == 1:
-        return _read_only(a.reshape(1))
-    return _read_only(np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(size))
 
 
 def condition_terms(model) -> tuple:
     """The kernel's per-condition arrays, as the numpy path computes them (`Model` caches
     them: a sweep evaluates several operating points on one model)."""
     cond, atm = model.cond, model.atmosphere
-    static = cond.engines_operating * (cond.rating_thrust_lb * LB_TO_N)  # thrust_available_n
     return (
         atm.pressure_pa,
         cond.area_m2,
         cond.weight_n,
         atm.speed_of_sound_m_s,
-        static * np.asarray(atm.sigma) ** cond.engine.thrust_sigma_exponent,
+        model.thrust_static_n,
         model.tsfc_scale_per_s,
         model.korn[0],
         model.korn[1],
@@ -193,8 +175,8 @@ def evaluate_fields(model, mach, fields, feasibility_rtol, per_condition_last=Fa
     cond_shape = cond.shape
     if not per_condition_last and shape[len(shape) - len(cond.shape) :] != cond.shape:
         cond_shape, ncond = shape, size  # the conditions are not the trailing axes
-    mach_flat = _read_only(np.ascontiguousarray(np.broadcast_to(mach, shape)).reshape(size))
-    per = tuple(_per_condition(v, cond_shape, ncond) for v in model.fused_field_terms)
+    mach_flat = flat_read_only(mach, shape)
+    per = tuple(flat_read_only(v, cond_shape) for v in model.fused_field_terms)
     lock_m = float(ac.lock_exponent_m)
     scalars = np.array(
         [
@@ -220,7 +202,7 @@ def evaluate_fields(model, mach, fields, feasibility_rtol, per_condition_last=Fa
     out = np.empty((len(floats), size))
     out_flags = np.empty((len(flags), size), dtype=np.bool_)
     _fields_kernel(
-        mach_flat, ncond, repeat, per, scalars, np.int64(model.params.law), integer_m,
+        mach_flat, size, ncond, repeat, per, scalars, np.int64(model.params.law), integer_m,
         out, out_flags, rows, rows_flags,
     )  # fmt: skip
     result = {f: out[j].reshape(shape) for j, f in enumerate(floats)}

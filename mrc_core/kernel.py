@@ -973,7 +973,7 @@ def _fallback_kernel(fields, law, wave, ratios, index, stage, econ_fail, what, m
         _robust_point(fields, law, wave, ratios, i, what, mach, ok, iters, redo_mrc, s > 0, econ)
 
 
-def _flat(value, shape):
+def flat_read_only(value, shape):
     """Contiguous read-only float64, length 1 when the value is the same for every point (read-only
     throughout, so that every call has the same argument types: one compiled specialisation)."""
     a = np.asarray(value, dtype=np.float64)
@@ -993,14 +993,14 @@ def _pack(params: Params, wave, extras=(), rows=1):
     extras = [np.asarray(e, dtype=np.float64) for e in extras]
     shape = np.broadcast_shapes(*(a.shape for a in arrays), wave.shape, *(e.shape for e in extras))
     size = int(np.prod(shape))
-    fields = tuple(_flat(a, shape) for a in arrays)
+    fields = tuple(flat_read_only(a, shape) for a in arrays)
     outputs = (
         np.empty((rows, size)),
         np.empty((rows, size), dtype=np.bool_),
         np.empty((rows, size), dtype=np.int64),
     )
-    flat_extras = [_flat(e, shape) for e in extras]
-    return shape, size, fields, _flat(wave, shape), flat_extras, outputs
+    flat_extras = [flat_read_only(e, shape) for e in extras]
+    return shape, size, fields, flat_read_only(wave, shape), flat_extras, outputs
 
 
 def _ratio_rows(flat):

@@ -245,7 +245,7 @@ def solve_chunk(plan: Plan, chunk: Chunk) -> SolvedChunk:
     values = _evaluate_jobs(model, jobs, backend)
     econ_fields = {}
     if econ_roots and spec.econ_columns:  # one row per point and cost index, point-major
-        stacked = Root(*(np.stack([getattr(r, f) for r in econ_roots], 1) for f in Root._fields))
+        stacked = _stacked_roots(econ_roots, axis=1)
         econ_names = [schemas.field_of(c) for c in spec.econ_columns]
         econ_fields = evaluate_at_mach(model, stacked.mach, stacked, econ_names, backend, True)
     return SolvedChunk(ids, axes, fixed, dict(zip(points, values, strict=True)), econ_fields)
@@ -320,6 +320,11 @@ def _gathered_constants(spec: Spec, cond, altitude_index, sweep_index):
     return atm, tuple(np.asarray(v)[sweep_index] for v in korn)
 
 
+def _stacked_roots(roots: list[Root], axis: int) -> Root:
+    """The roots' Mach, flags and iterations, each stacked along a new `axis`."""
+    return Root(*(np.stack([getattr(r, f) for r in roots], axis) for f in Root._fields))
+
+
 def _evaluate_jobs(model, jobs, backend) -> list[dict]:
     """`evaluate_at_mach` for each (root, field names) job, in order. Jobs asking for the same
     fields are evaluated in one call on their stacked Mach numbers, so the per-condition
@@ -329,7 +334,7 @@ def _evaluate_jobs(model, jobs, backend) -> list[dict]:
         groups.setdefault(tuple(names), []).append(j)
     results: list = [None] * len(jobs)
     for names, members in groups.items():
-        stacked = Root(*(np.stack([getattr(jobs[j][0], f) for j in members]) for f in Root._fields))
+        stacked = _stacked_roots([jobs[j][0] for j in members], axis=0)
         fields = evaluate_at_mach(model, stacked.mach, stacked, names, backend)
         for row, j in enumerate(members):
             results[j] = {name: value[row] for name, value in fields.items()}
