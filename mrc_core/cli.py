@@ -185,9 +185,43 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+COMPILE_NOTICE = (
+    "mrc: compiling the numba kernels (the first run on this machine, or after an update of "
+    "mrc_core; 3-5 minutes, once: numba caches them on disk) ..."
+)
+_announcing = []
+
+
+def announce_compiles() -> None:
+    """Say once, on stderr, when numba compiles a kernel: a first run on a machine otherwise
+    waits minutes without a word. Loads from numba's on-disk cache fire no compile event."""
+    if _announcing:
+        return
+    try:
+        from numba.core import event
+    except ImportError:  # the numpy path compiles nothing
+        return
+
+    class CompileNotice(event.Listener):
+        shown = False
+
+        def on_start(self, ev) -> None:
+            if not self.shown:
+                self.shown = True
+                print(COMPILE_NOTICE, file=sys.stderr, flush=True)
+
+        def on_end(self, ev) -> None:
+            pass
+
+    _announcing.append(CompileNotice())
+    event.register("numba:compile", _announcing[0])
+
+
 def main(argv=None) -> int:
     try:
         args = build_parser().parse_args(argv)
+        if args.command != "critical-mach" and not getattr(args, "quiet", False):
+            announce_compiles()
         return args.func(args)
     except ValueError as error:
         print(f"error: {error}", file=sys.stderr)

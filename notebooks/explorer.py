@@ -197,7 +197,10 @@ def _():
 @app.cell
 def _():
     # Compile/load the solver kernel before the first interaction.
-    warm_s = views.warm_up()
+    with mo.status.spinner(
+        title="Loading the solver (the first run on a machine compiles it: 3–5 minutes, once)"
+    ):
+        warm_s = views.warm_up()
     return (warm_s,)
 
 

@@ -129,6 +129,10 @@ def main(argv=None) -> int:
     register(commands)
     try:
         args = parser.parse_args(argv)
+        if not getattr(args, "quiet", False):
+            from mrc_core.cli import announce_compiles
+
+            announce_compiles()
         return args.func(args)
     except ValueError as error:
         print(f"error: {error}", file=sys.stderr)

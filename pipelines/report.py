@@ -360,7 +360,10 @@ def warm_up() -> float:
     """Compile/load the solver kernel and build the chart templates once (seconds)."""
     start = time.perf_counter()
     if resolve_backend("auto") == "numba":
+        from mrc_core.cli import announce_compiles
         from mrc_core.kernel import warm_up as compile_kernels
+
+        announce_compiles()  # a first run on the machine compiles: say so on stderr
 
         compile_kernels()
     view = compute_view({})

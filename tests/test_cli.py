@@ -75,3 +75,29 @@ def test_toga_rating_raises_max_level_mach_and_max_level_is_feasible(run_mrc):
     toga = json.loads(run_mrc("point", "--rating", "toga", "--json", check=True).stdout)
     assert toga["max_level"]["mach"] > mct["mach"]
     assert mct["thrust_feasible"] and abs(mct["thrust_margin_lb"]) < 1e-3
+
+
+def test_compile_notice_once_on_a_numba_cache_miss(capsys):
+    """A first run on a machine compiles the kernels for minutes: the command line says so,
+    once, on stderr (numba fires its compile event on a cache miss only)."""
+    numba = pytest.importorskip("numba")
+    from numba.core import event
+
+    from mrc_core import cli
+
+    cli.announce_compiles()
+    listener = cli._announcing[0]
+    try:
+        listener.shown = False
+        numba.njit(lambda x: x + 1)(1)  # not cached: compiled here
+        numba.njit(lambda x: x + 2)(1)
+        assert capsys.readouterr().err.count(cli.COMPILE_NOTICE) == 1
+    finally:
+        event.unregister("numba:compile", listener)
+        cli._announcing.clear()
+
+
+def test_no_compile_notice_when_the_kernels_are_cached(run_mrc):
+    """The session fixture has compiled (or loaded) the kernels: a point prints no notice."""
+    out = run_mrc("point", "--cost-index", "50", "--json")
+    assert out.returncode == 0 and out.stderr == ""
