@@ -237,7 +237,8 @@ class Model:
 
 
 def build_model(cond: Conditions, atmosphere: Atmosphere | None = None, korn=None) -> Model:
-    """Atmosphere, lift constant k, Korn/Lock constants and fuel-law scale for each point.
+    """Atmosphere, lift constant k (eq 15), Korn/Lock constants (eqs 12, 16) and fuel-law scale
+    (eqs 25–26) for each point.
 
     `atmosphere` (the ISA state at cond's altitudes) and `korn` (`drag.korn_constants` at cond's
     sweeps) may be passed when already known, broadcast to cond's shape: a sweep computes them
@@ -284,7 +285,8 @@ def thrust_coefficients(model: Model):
 
 
 def cost_ratio(model: Model, cost_index, unit: str):
-    """ĉ of `econ_residual`: the time cost over the fuel-flow scale TSFC_coef·θ-factor·W/k."""
+    """ĉ of `econ_residual`: the time cost over the fuel-flow scale TSFC_coef·θ-factor·W/k
+    (eqs 25–26)."""
     rate = _cost_index_fuel_rate_n_per_s(cost_index, unit)
     return rate * model.params.k / (model.tsfc_scale_per_s * model.cond.weight_n)
 

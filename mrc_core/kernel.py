@@ -73,7 +73,7 @@ from .solver import LRC_SAR_FRACTION, M_HI, MAX_ITERATIONS, TOLERANCE, Root
 # numba's on-disk cache is keyed on this file alone, and compiled code freezes what it calls
 # from other modules (the objectives, TOLERANCE, ...): a change there must change this file too,
 # so the cached kernels are rebuilt. tests/test_kernel.py checks these digests (sha256[:16]).
-COMPILED_FROM = {"objective.py": "3566b769f4d04841", "solver.py": "14c0b14c988df358"}
+COMPILED_FROM = {"objective.py": "c3f482472318e2a8", "solver.py": "7622dd5a7f1fc1d3"}
 _JIT = {"error_model": "numpy", "cache": True, "nogil": True}
 _FLOAT_FIELDS = tuple(name for name in Params._fields if name != "law")
 

@@ -42,19 +42,20 @@ def wave_bracket(mach, p):
 
 @register_jitable
 def wave_bracket_cubic(mach, p):
-    """x·M² = M³ − c0·M² + f√k·M + e·k, the onset cubic (its positive root starts wave drag)."""
+    """x·M² = M³ − c0·M² + f√k·M + e·k: eq 10's bracket x times M², the onset cubic (its positive
+    root starts wave drag)."""
     return ((mach - p.c0) * mach + p.f_sqrt_k) * mach + p.e * p.k
 
 
 @register_jitable
 def wave_bracket_cubic_slope(mach, p):
-    """d(x·M²)/dM."""
+    """d(x·M²)/dM of the onset cubic (eq 10)."""
     return (3.0 * mach - 2.0 * p.c0) * mach + p.f_sqrt_k
 
 
 @register_jitable
 def lock_power(x, m):
-    """x^(m−2), x^(m−1), x^m for x ≥ 0, with integer m done by multiplication."""
+    """x^(m−2), x^(m−1), x^m for x ≥ 0 (Lock's power of eq 10), integer m by multiplication."""
     if m == 4.0:
         base = x * x
     elif m == 2.0:
@@ -151,7 +152,8 @@ def lrc_residual(mach, p, wave, aux):
 
 @register_jitable
 def econ_residual(mach, p, wave, aux):
-    """d/dM [H + ĉ/M]: minimum of (fuel flow + cost-index time cost)/speed, ĉ = `aux`."""
+    """d/dM [H + ĉ/M], ĉ = `aux`: ECON minimises (fuel flow + cost-index time cost)/speed, eq 22
+    with a time cost added (the industry cost index; model-notes)."""
     _, h1, h2 = cost_jet(mach, p, wave)
     inv = 1.0 / mach
     return h1 - aux * inv * inv, h2 + 2.0 * aux * inv * inv * inv
@@ -159,14 +161,14 @@ def econ_residual(mach, p, wave, aux):
 
 @register_jitable
 def min_drag_residual(mach, p, wave, aux):
-    """dR/dM, zero at minimum drag (M_MD)."""
+    """dR/dM, zero at minimum drag M_MD (eq 9 with eq 10; wave-free analytic value A4)."""
     _, r1, r2 = drag_ratio_jet(mach, p, wave)
     return r1, r2
 
 
 @register_jitable
 def onset_residual(mach, p, wave, aux):
-    """The onset cubic x·M² and its slope: its root is where wave drag starts."""
+    """The onset cubic x·M² and its slope: its root is where wave drag starts (x = 0, eq 10)."""
     return wave_bracket_cubic(mach, p), wave_bracket_cubic_slope(mach, p)
 
 
@@ -179,7 +181,8 @@ def thrust_ratio_jet(mach, thrust):
 
 @register_jitable
 def excess_thrust_residual(mach, p, wave, aux):
-    """τ − R = (T_a − D)·k/W: zero at the thrust-limited maximum level-flight Mach."""
+    """τ − R = (T_a − D)·k/W (eq 24 thrust, eq 9 drag): zero at the thrust-limited maximum
+    level-flight Mach."""
     r, r1, _ = drag_ratio_jet(mach, p, wave)
     tau, tau1 = thrust_ratio_jet(mach, aux)
     return tau - r, tau1 - r1

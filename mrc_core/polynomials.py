@@ -136,7 +136,8 @@ def mrc_polynomial(model, wave: bool) -> np.ndarray:
 
 
 def horner_residual(v, p, wave, coeffs):
-    """Polynomial value and slope at v by Horner's rule, one coefficient row per point."""
+    """Value and slope at v of the MRC polynomials (eqs 28, 30, A5, A8–A10) by Horner's rule,
+    one coefficient row per point."""
     value = np.zeros(np.shape(v))
     slope = np.zeros(np.shape(v))
     for j in range(coeffs.shape[-1]):

@@ -4,7 +4,7 @@ import numpy as np
 
 
 def fuel_flow_n_per_s(tsfc_per_s, drag_n):
-    """Fuel weight flow ṁg = TSFC·D in level flight (thrust = drag)."""
+    """Fuel weight flow ṁg = TSFC·D in level flight (thrust = drag): the denominator of eq 21."""
     return tsfc_per_s * drag_n
 
 

@@ -103,7 +103,8 @@ def free_mrc_guess(p: Params, mach_md):
 
 
 def onset_mach(p: Params, mach_free, fallback):
-    """Mach at which wave drag starts below `mach_free` (largest root of the onset cubic).
+    """Mach at which wave drag starts below `mach_free` (largest root of the onset cubic, x = 0
+    in eq 10).
 
     The cubic x·M² has its local minimum at M* = (2c0 + √(4c0² − 12 f√k))/6; where it dips
     below zero before `mach_free`, the onset lies in (M*, mach_free). Elsewhere wave drag is
@@ -117,8 +118,9 @@ def onset_mach(p: Params, mach_free, fallback):
 
 
 def wave_drag_branch(p: Params, free: Root):
-    """Where the MRC with wave drag differs from the wave-free one: wave drag is active at the
-    wave-free root, or that root lies beyond M_HI (then wave drag may still bring one below)."""
+    """Where the MRC with wave drag differs from the wave-free one (§3): wave drag (eq 10) is
+    active at the wave-free root, or that root lies beyond M_HI (then wave drag may still bring
+    one below)."""
     slope_at_top, _ = mrc_residual(np.full(np.shape(free.mach), M_HI), p, 0.0, 0.0)
     beyond = ~free.converged & (slope_at_top < 0.0)
     with np.errstate(invalid="ignore"):
@@ -172,7 +174,7 @@ def solve_mrc(p: Params, wave, condition=(mrc_residual, 0.0, 0.0), speed=1.0) ->
 
 
 def solve_lrc(p: Params, wave, mrc: Root) -> Root:
-    """Long-range-cruise Mach: the faster speed where SAR = 99 % of SAR at MRC."""
+    """Long-range-cruise Mach: the faster speed where SAR (eq 21) = 99 % of SAR at MRC."""
     start = np.where(mrc.converged, mrc.mach, M_HI)
     h_mrc, _, _ = cost_jet(start, p, wave)
     target = h_mrc / LRC_SAR_FRACTION
@@ -182,7 +184,8 @@ def solve_lrc(p: Params, wave, mrc: Root) -> Root:
 
 
 def solve_econ(p: Params, wave, mrc: Root, cost_ratio) -> Root:
-    """ECON Mach: minimum of (fuel flow + time cost)/speed; `cost_ratio` is ĉ of econ_residual."""
+    """ECON Mach: minimum of (fuel flow + time cost)/speed (eq 22 with a time cost);
+    `cost_ratio` is ĉ of econ_residual."""
     cost_ratio = np.asarray(cost_ratio, dtype=float)
     start = np.where(mrc.converged, mrc.mach, M_HI)
     guess = np.minimum(start * 1.02, M_HI)
@@ -207,7 +210,8 @@ def solve_min_drag(p: Params, wave) -> Root:
 
 
 def solve_max_level(p: Params, wave, thrust, min_drag: Root) -> Root:
-    """Thrust-limited maximum level-flight Mach: the fastest speed where T_a(MCT) = D."""
+    """Thrust-limited maximum level-flight Mach: the fastest speed where T_a(MCT) (eq 24) = D
+    (eq 9)."""
     start = np.where(min_drag.converged, min_drag.mach, M_HI)
     root = newton_bracketed(
         excess_thrust_residual, p, wave, thrust, start, M_HI, M_HI, min_drag.converged
