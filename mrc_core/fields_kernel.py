@@ -4,9 +4,13 @@
 The numpy path (`cruise._FieldsAtMach`) evaluates one field at a time over whole arrays, each
 step a pass over memory; here every field of a point comes out of one pass, in the same
 operations and the same order as the numpy path, so the numbers agree to rounding of `pow`
-(the fuel law's φ(M) and a non-integer Lock exponent; tested). The per-condition terms (the
-dynamic-pressure constant ½γp, the thrust at the rating before its speed lapse n_e·T·σ^s, the
-Breguet ln(W1/W2), ...) are computed by numpy once per condition, not once per Mach.
+(the fuel law's φ(M) and a non-integer Lock exponent; bitwise on this machine, tested to
+1e-15). The pass works on blocks of conditions: the calls to `pow` first, one element at a
+time, then every field in one loop free of calls and branches (selects only), which numba
+vectorises (AVX2 here), into a scratch block whose wanted rows are then copied out: ≈ 1.6× the
+per-element loop it replaced. The per-condition terms (the dynamic-pressure constant ½γp, the
+thrust at the rating before its speed lapse n_e·T·σ^s, the Breguet ln(W1/W2), ...) are
+computed by numpy once per condition, not once per Mach.
 
 Importing this module raises ImportError when numba is missing (`cruise.resolve_backend`).
 """
@@ -19,120 +23,146 @@ from numba import njit, prange
 from .atmosphere import GAMMA
 from .cruise import POINT_FIELDS
 from .drag import drag_rise_offset
-from .kernel import flat_read_only
 from .units import KT_TO_M_S, LB_TO_N, NM_TO_M, SPEED_UNITS_M_S
 
 # numba's on-disk cache is keyed on this file alone; the constants compiled in come from these
 # modules (see kernel.COMPILED_FROM)
 COMPILED_FROM = {"units.py": "e820bd20177a160a", "atmosphere.py": "4512ce7c7109a3c9"}
 FLAG_FIELDS = ("thrust_feasible", "above_mmo")
-# the float fields the kernel computes, in POINT_FIELDS' order: that of its `_store` rows
+# the float fields the kernel computes, in POINT_FIELDS' order: that of `_fields`' rows
 FLOAT_FIELDS = tuple(
     f for f in POINT_FIELDS if f not in (*FLAG_FIELDS, "mach", "converged", "iterations")
 )
 _HALF_GAMMA = 0.5 * GAMMA
-_BLOCK = 2048
+_BLOCK = 256
+_ROWS = 20  # 15 float fields, 2 flags, the Mach numbers, φ(M), x^m
 _LAW_C, _LAW_D = 2, 3  # fuel.FUEL_LAW_CODES: φ = M^n, (1+M)^n; 1 for (a), (b)
 
 
 @njit(inline="always")
-def _at(a, c):
-    return a[0] if a.shape[0] == 1 else a[c]
+def _lock_power(x, m):
+    """`drag._power` for an integer m in 1..8: its products x·x·…·x in its order, as selects
+    (so that the block loop vectorises)."""
+    p2 = x * x
+    p3 = p2 * x
+    p4 = p3 * x
+    p5 = p4 * x
+    p6 = p5 * x
+    p7 = p6 * x
+    p8 = p7 * x
+    low = x if m == 1.0 else (p2 if m == 2.0 else (p3 if m == 3.0 else p4))
+    high = p5 if m == 5.0 else (p6 if m == 6.0 else (p7 if m == 7.0 else p8))
+    return low if m <= 4.0 else high
 
 
 @njit(inline="always")
-def _lock_power(x, m, integer_m):
-    """`drag._power`: x^m by repeated multiplication for an integer m in 1..8, else pow."""
-    if integer_m:
-        result = x
-        for _ in range(int(m) - 1):
-            result = result * x
-        return result
-    return x**m
+def _drag_terms(m, c, per, scalars):
+    """½γpM²S, C_L (eq 15), M_DD (eq 12), M_CR (eqs 16–17) and Lock's bracket x (eq 10) of
+    element (Mach m, condition c)."""
+    pressure, area, weight, mdd0, slope = per[0], per[1], per[2], per[6], per[7]
+    offset, lift_f = scalars[3], scalars[6]
+    dynamic = _HALF_GAMMA * pressure[c] * (m * m) * area[c]
+    cl = weight[c] / dynamic
+    mach_dd = mdd0[c] - slope[c] * cl
+    mach_cr = mach_dd - offset
+    return dynamic, cl, mach_dd, mach_cr, m - mach_cr + lift_f * math.sqrt(cl)
 
 
 @njit(inline="always")
-def _store(out, row, t, value):
-    if row >= 0:
-        out[row, t] = value
-
-
-@njit(inline="always")
-def _point_fields(m, c, t, per, scalars, law, integer_m, out, out_flags, rows, rows_flags):
-    """The fields of element t (Mach m, condition c) into its output columns."""
-    pressure, area, weight, sound, thrust_scale, tsfc_scale, mdd0, slope, log_ratio, wave, n = per
-    cd0, k_induced, k_camber, offset, lock_z, lock_m, lift_f, d1, d2, speed_unit, mmo = scalars[:11]
-    prandtl_glauert, feasibility_rtol = scalars[11] > 0.0, scalars[12]
-    dynamic = _HALF_GAMMA * _at(pressure, c) * (m * m) * _at(area, c)  # ½γpM²S
-    cl = _at(weight, c) / dynamic  # eq 15
+def _fields(m, c, phi, power, per, scalars, prandtl_glauert, integer_m, f, j):
+    """Every float field of element (Mach m, condition c) into column j of `f` (rows in
+    FLOAT_FIELDS' order, then the two flags as 0/1); φ(M) and a non-integer x^m are given."""
+    sound, thrust_scale, tsfc_scale, log_ratio, wave = per[3], per[4], per[5], per[8], per[9]
+    cd0, k_induced, k_camber, _, lock_z, lock_m, _, d1, d2, speed_unit, mmo, _, rtol = scalars
+    dynamic, cl, mach_dd, mach_cr, bracket = _drag_terms(m, c, per, scalars)
     factor = 1.0 / math.sqrt(1.0 - m * m) if prandtl_glauert else 1.0
-    mach_dd = _at(mdd0, c) - _at(slope, c) * cl  # eq 12
-    mach_cr = mach_dd - offset  # eqs 16–17
-    bracket = m - mach_cr + lift_f * math.sqrt(cl)  # eq 10
-    cd_wave = 0.0
-    if bracket > 0.0 and _at(wave, c) > 0.0:
-        cd_wave = lock_z * _lock_power(bracket, lock_m, integer_m)
+    wave_on = (bracket > 0.0) & (wave[c] > 0.0)
+    cd_wave = lock_z * (_lock_power(bracket, lock_m) if integer_m else power) if wave_on else 0.0
     cd_parasitic = factor * cd0 + 0.0 * cl
     cd_induced = factor * (k_camber * cl + k_induced * (cl * cl))
     cd = cd_parasitic + cd_induced + cd_wave  # eq 9
     drag_n = dynamic * cd
-    tas = m * _at(sound, c)
-    if law == _LAW_C:  # eq 25–26
-        phi = m ** _at(n, c)
-    elif law == _LAW_D:
-        phi = (1.0 + m) ** _at(n, c)
-    else:
-        phi = 1.0
-    tsfc = _at(tsfc_scale, c) * phi
+    tas = m * sound[c]
+    tsfc = tsfc_scale[c] * phi  # eq 25–26
     v = tas / speed_unit
-    thrust_n = _at(thrust_scale, c) * (1.0 + d1 * v + d2 * (v * v))  # eq 24
+    thrust_n = thrust_scale[c] * (1.0 + d1 * v + d2 * (v * v))  # eq 24
     margin_lb = (thrust_n - drag_n) / LB_TO_N
-    _store(out, rows[0], t, tas / KT_TO_M_S)
-    _store(out, rows[1], t, tas / (tsfc * drag_n) * 1000.0 * LB_TO_N / NM_TO_M)  # eq 21
-    _store(out, rows[2], t, tas / tsfc * (cl / cd) * _at(log_ratio, c) / NM_TO_M)  # eq 27
-    _store(out, rows[3], t, tsfc * drag_n / LB_TO_N * 3600.0)
-    _store(out, rows[4], t, cl)
-    _store(out, rows[5], t, cd)
-    _store(out, rows[6], t, cd_parasitic)
-    _store(out, rows[7], t, cd_induced)
-    _store(out, rows[8], t, cd_wave)
-    _store(out, rows[9], t, cd_wave / cd)
-    _store(out, rows[10], t, mach_cr)
-    _store(out, rows[11], t, mach_dd)
-    _store(out, rows[12], t, drag_n / LB_TO_N)
-    _store(out, rows[13], t, thrust_n / LB_TO_N)
-    _store(out, rows[14], t, margin_lb)
-    tolerance = feasibility_rtol * abs(thrust_n / LB_TO_N)
-    _store(out_flags, rows_flags[0], t, margin_lb >= -tolerance)
-    _store(out_flags, rows_flags[1], t, m > mmo)
+    f[0, j] = tas / KT_TO_M_S
+    f[1, j] = tas / (tsfc * drag_n) * 1000.0 * LB_TO_N / NM_TO_M  # eq 21
+    f[2, j] = tas / tsfc * (cl / cd) * log_ratio[c] / NM_TO_M  # eq 27
+    f[3, j] = tsfc * drag_n / LB_TO_N * 3600.0
+    f[4, j] = cl
+    f[5, j] = cd
+    f[6, j] = cd_parasitic
+    f[7, j] = cd_induced
+    f[8, j] = cd_wave
+    f[9, j] = cd_wave / cd
+    f[10, j] = mach_cr
+    f[11, j] = mach_dd
+    f[12, j] = drag_n / LB_TO_N
+    f[13, j] = thrust_n / LB_TO_N
+    f[14, j] = margin_lb
+    f[15, j] = 1.0 if margin_lb >= -rtol * abs(thrust_n / LB_TO_N) else 0.0
+    f[16, j] = 1.0 if m > mmo else 0.0
 
 
 @njit(parallel=True, error_model="numpy", cache=True, nogil=True)
-def _fields_kernel(
-    mach, size, ncond, repeat, per, scalars, law, integer_m, out, out_flags, rows, rows_flags
-):
-    """Every field at each of `size` Mach numbers (`mach` and per[q], the per-condition arrays,
-    of length 1 when shared); the condition of element t is t // repeat % ncond. rows[f] is
-    field f's output row (−1: not wanted)."""
+def _fields_kernel(mach, ncond, repeat, per, scalars, law, integer_m, out, out_flags, rows, flags):
+    """Every field at each Mach number: element t = (q·ncond + c)·repeat + r has Mach mach[t]
+    and condition c (per[k][c]: the per-condition arrays, full length). A block of _BLOCK
+    conditions is computed into a scratch array in one vectorisable loop per r, after a
+    scalar pass for what needs `pow` (φ(M) of laws (c), (d); x^m for a non-integer m); then
+    field f goes to output row rows[f] (−1: not wanted), flag g to out_flags row flags[g]."""
+    n_exp, lock_m = per[10], scalars[5]
+    prandtl_glauert = scalars[11] > 0.0
+    scalars = (
+        scalars[0], scalars[1], scalars[2], scalars[3], scalars[4], scalars[5], scalars[6],
+        scalars[7], scalars[8], scalars[9], scalars[10], scalars[11], scalars[12],
+    )  # fmt: skip
     per_row = (ncond + _BLOCK - 1) // _BLOCK
-    for b in prange((size // (ncond * repeat)) * per_row):
+    for b in prange((mach.shape[0] // (ncond * repeat)) * per_row):
         base = (b // per_row) * ncond
-        c_start = (b % per_row) * _BLOCK
-        for c in range(c_start, min(c_start + _BLOCK, ncond)):
-            for t in range((base + c) * repeat, (base + c + 1) * repeat):
-                _point_fields(
-                    _at(mach, t),
-                    c,
-                    t,
-                    per,
-                    scalars,
-                    law,
-                    integer_m,
-                    out,
-                    out_flags,
-                    rows,
-                    rows_flags,
-                )
+        c0 = (b % per_row) * _BLOCK
+        width = min(_BLOCK, ncond - c0)
+        f = np.empty((_ROWS, _BLOCK))
+        machs, phi, power = f[_ROWS - 3], f[_ROWS - 2], f[_ROWS - 1]
+        for r in range(repeat):
+            for j in range(width):
+                m = mach[(base + c0 + j) * repeat + r]
+                machs[j] = m
+                if law == _LAW_C:
+                    phi[j] = m ** n_exp[c0 + j]
+                elif law == _LAW_D:
+                    phi[j] = (1.0 + m) ** n_exp[c0 + j]
+                else:
+                    phi[j] = 1.0
+                if not integer_m:
+                    bracket = _drag_terms(m, c0 + j, per, scalars)[4]
+                    power[j] = bracket**lock_m if bracket > 0.0 else 0.0
+            for j in range(width):
+                _fields(
+                    machs[j], c0 + j, phi[j], power[j], per, scalars, prandtl_glauert, integer_m,
+                    f, j,
+                )  # fmt: skip
+            for k in range(rows.shape[0]):
+                row = rows[k]
+                if row >= 0:
+                    for j in range(width):
+                        out[row, (base + c0 + j) * repeat + r] = f[k, j]
+            for k in range(flags.shape[0]):
+                row = flags[k]
+                if row >= 0:
+                    for j in range(width):
+                        out_flags[row, (base + c0 + j) * repeat + r] = f[15 + k, j] > 0.0
+
+
+def _full(value, shape) -> np.ndarray:
+    """Contiguous read-only float64 of the whole `shape`, flat (the block loop reads every
+    array at the element's index: a shared value is repeated)."""
+    out = np.ascontiguousarray(np.broadcast_to(np.asarray(value, dtype=np.float64), shape))
+    out = out.reshape(-1).view()
+    out.flags.writeable = False
+    return out
 
 
 def condition_terms(model) -> tuple:
@@ -173,10 +203,13 @@ def evaluate_fields(model, mach, fields, feasibility_rtol, per_condition_last=Fa
         return {f: np.empty(shape, dtype=bool if f in flags else float) for f in floats + flags}
     ncond = math.prod(cond.shape)
     cond_shape = cond.shape
-    if not per_condition_last and shape[len(shape) - len(cond.shape) :] != cond.shape:
-        cond_shape, ncond = shape, size  # the conditions are not the trailing axes
-    mach_flat = flat_read_only(mach, shape)
-    per = tuple(flat_read_only(v, cond_shape) for v in model.fused_field_terms)
+    trailing = shape[len(shape) - len(cond.shape) :] == cond.shape
+    if not per_condition_last and (not trailing or ncond < _BLOCK < size):
+        # the conditions are not the trailing axes, or too few to fill a block (a Mach sweep
+        # of one condition): each element gets its own copy of its condition's terms
+        cond_shape, ncond = shape, size
+    mach_flat = _full(mach, shape)
+    per = tuple(_full(v, cond_shape) for v in model.fused_field_terms)
     lock_m = float(ac.lock_exponent_m)
     scalars = np.array(
         [
@@ -202,7 +235,7 @@ def evaluate_fields(model, mach, fields, feasibility_rtol, per_condition_last=Fa
     out = np.empty((len(floats), size))
     out_flags = np.empty((len(flags), size), dtype=np.bool_)
     _fields_kernel(
-        mach_flat, size, ncond, repeat, per, scalars, np.int64(model.params.law), integer_m,
+        mach_flat, ncond, repeat, per, scalars, np.int64(model.params.law), integer_m,
         out, out_flags, rows, rows_flags,
     )  # fmt: skip
     result = {f: out[j].reshape(shape) for j, f in enumerate(floats)}
