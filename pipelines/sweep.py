@@ -345,18 +345,21 @@ _SCHEMAS: dict = {}
 
 
 def _schemas(spec: Spec):
-    """The spec's pandera schemas, built once per process."""
+    """The spec's pandera schemas, built once per process (the chunk's two commit threads may
+    both build them the first time: the same schemas, and each returns its own)."""
     key = spec.hash
-    if key not in _SCHEMAS:
-        _SCHEMAS.clear()
+    built = _SCHEMAS.get(key)
+    if built is None:
         points = schemas.points_schema(spec.columns, spec)
         # an econ part without the partition keys (its chunk's points part has them)
         econ = schemas.econ_schema(spec.columns, spec).remove_columns(list(PARTITION_KEYS))
-        _SCHEMAS[key] = {
+        built = {
             "points": (points, schemas.one_pass_schema(points)),
             "econ": (econ, schemas.one_pass_schema(econ, schemas.econ_rules(spec))),
         }
-    return _SCHEMAS[key]
+        _SCHEMAS.clear()
+        _SCHEMAS[key] = built
+    return built
 
 
 def _validate(spec: Spec, table: pl.DataFrame, which: str) -> None:
@@ -371,30 +374,59 @@ def _validate(spec: Spec, table: pl.DataFrame, which: str) -> None:
         raise RuntimeError(f"{which} chunk failed schema {schema.name}: {error}") from None
 
 
-def _write_atomic(table: pl.DataFrame, final: Path) -> int:
+def _write_temporary(table: pl.DataFrame, final: Path) -> Path:
+    """`table` as parquet beside `final` under a hidden temporary name (readers skip it)."""
     final.parent.mkdir(parents=True, exist_ok=True)
     tmp = final.parent / f".{final.name}.{os.getpid()}-{uuid.uuid4().hex[:12]}.tmp"
     try:
         table.write_parquet(tmp, compression=PARQUET_COMPRESSION, row_group_size=1 << 20)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return tmp
+
+
+def _write_atomic(table: pl.DataFrame, final: Path) -> int:
+    tmp = _write_temporary(table, final)
+    try:
         size = tmp.stat().st_size
         os.replace(tmp, final)
     finally:
-        if tmp.exists():
-            tmp.unlink()
+        tmp.unlink(missing_ok=True)
     return size
 
 
+def _validated_temporary(spec: Spec, table: pl.DataFrame, which: str, final: Path) -> Path:
+    _validate(spec, table, which)
+    return _write_temporary(table, final)
+
+
 def commit_chunk(plan: Plan, chunk: Chunk, points, econ, started: float) -> dict:
-    """Validate one computed chunk and write it (econ part first: a chunk counts as committed
-    once its points part exists; its partition keys stay in the path, see `schemas`)."""
-    _validate(plan.spec, points, "points")
-    if econ is not None:
-        _validate(plan.spec, econ, "econ")
+    """Validate one computed chunk and write it: the econ part on a second thread while the
+    points part is validated and written, both under temporary names, then renamed, econ part
+    first (a chunk counts as committed once its points part exists; its partition keys stay
+    in the path, see `schemas`). A part that fails leaves neither behind."""
     out = Path(plan.out)
-    size = 0
-    if econ is not None:
-        size += _write_atomic(econ, out / plan.relative_path(ECON_DIR, chunk))
-    size += _write_atomic(points, out / plan.relative_path(POINTS_DIR, chunk))
+    finals = [out / plan.relative_path(POINTS_DIR, chunk)]
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="mrc-econ") as pool:
+        econ_job = None
+        if econ is not None:
+            finals.insert(0, out / plan.relative_path(ECON_DIR, chunk))
+            econ_job = pool.submit(_validated_temporary, plan.spec, econ, "econ", finals[0])
+        temporaries = []
+        try:
+            temporaries.append(_validated_temporary(plan.spec, points, "points", finals[-1]))
+            if econ_job is not None:
+                temporaries.insert(0, econ_job.result())
+        except BaseException:
+            if econ_job is not None and econ_job.exception() is None:  # waits for the econ part
+                econ_job.result().unlink(missing_ok=True)
+            for tmp in temporaries:
+                tmp.unlink(missing_ok=True)
+            raise
+    size = sum(t.stat().st_size for t in temporaries)
+    for tmp, final in zip(temporaries, finals, strict=True):
+        os.replace(tmp, final)
     return {
         "index": chunk.index,
         "rows": points.height,

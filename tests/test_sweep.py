@@ -546,3 +546,28 @@ def test_second_sweep_on_a_running_dir_is_refused(tiny, capsys):
         _refused(capsys, spec, out, "another mrc sweep is running on")
     manifest = run_sweep(spec, out, backend="numpy")  # released: the rerun goes ahead
     assert manifest["status"] == "complete"
+
+
+@pytest.mark.parametrize("bad_part", ["points", "econ"])
+def test_a_chunk_failing_validation_leaves_no_part_behind(tmp_path, bad_part):
+    """The commit validates and writes the points and econ parts on two threads, each under a
+    temporary name, and renames them only when both are good: a chunk one of whose parts
+    fails its schema leaves neither part, nor a temporary file, for readers or a resume."""
+    spec = load_spec(write_spec(tmp_path, "[axes]\nweight_lb = [3e5, 4e5]\ncost_index = [0, 50]\n"))
+    plan = sweep_module.Plan(spec, str(tmp_path / "out"), 2, "numpy")
+    chunk = plan.chunks[0]
+    points, econ = sweep_module.compute_chunk(plan, chunk)
+    if bad_part == "points":
+        points = points.with_columns(pl.lit(1.5).alias("mrc_mach"))
+    else:
+        econ = econ.with_columns(pl.lit(7.0).alias("cost_index"))
+    with pytest.raises(RuntimeError, match=f"{bad_part} chunk failed schema"):
+        sweep_module.commit_chunk(plan, chunk, points, econ, 0.0)
+    left = [p for p in (tmp_path / "out").rglob("*") if p.is_file()]
+    assert left == []
+    good_points, good_econ = sweep_module.compute_chunk(plan, chunk)
+    sweep_module.commit_chunk(plan, chunk, good_points, good_econ, 0.0)
+    names = sorted(
+        p.relative_to(tmp_path / "out").parts[0] for p in (tmp_path / "out").rglob("*.parquet")
+    )
+    assert names == ["econ", "points"]
