@@ -189,13 +189,13 @@ COMPILE_NOTICE = (
     "mrc: compiling the numba kernels (the first run on this machine, or after an update of "
     "mrc_core; 3-5 minutes, once: numba caches them on disk) ..."
 )
-_announcing = []
+_registered: list = []  # the compile listener, once registered
 
 
 def announce_compiles() -> None:
     """Say once, on stderr, when numba compiles a kernel: a first run on a machine otherwise
     waits minutes without a word. Loads from numba's on-disk cache fire no compile event."""
-    if _announcing:
+    if _registered:
         return
     try:
         from numba.core import event
@@ -213,8 +213,8 @@ def announce_compiles() -> None:
         def on_end(self, ev) -> None:
             pass
 
-    _announcing.append(CompileNotice())
-    event.register("numba:compile", _announcing[0])
+    _registered.append(CompileNotice())
+    event.register("numba:compile", _registered[0])
 
 
 def main(argv=None) -> int:

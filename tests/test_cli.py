@@ -86,7 +86,7 @@ def test_compile_notice_once_on_a_numba_cache_miss(capsys):
     from mrc_core import cli
 
     cli.announce_compiles()
-    listener = cli._announcing[0]
+    listener = cli._registered[0]
     try:
         listener.shown = False
         numba.njit(lambda x: x + 1)(1)  # not cached: compiled here
@@ -94,7 +94,7 @@ def test_compile_notice_once_on_a_numba_cache_miss(capsys):
         assert capsys.readouterr().err.count(cli.COMPILE_NOTICE) == 1
     finally:
         event.unregister("numba:compile", listener)
-        cli._announcing.clear()
+        cli._registered.clear()
 
 
 def test_no_compile_notice_when_the_kernels_are_cached(run_mrc):
