@@ -21,8 +21,10 @@ def _positive_int(text: str) -> int:
 
 
 def run_sweep_command(args) -> int:
-    from .sweep import run_sweep
+    from .sweep import reuse_freed_memory, run_sweep
 
+    if not (args.workers or args.scheduler):
+        reuse_freed_memory()  # this process is the sweep's own (see its docstring)
     try:
         run_sweep(
             args.spec,

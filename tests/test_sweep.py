@@ -571,3 +571,11 @@ def test_a_chunk_failing_validation_leaves_no_part_behind(tmp_path, bad_part):
         p.relative_to(tmp_path / "out").parts[0] for p in (tmp_path / "out").rglob("*.parquet")
     )
     assert names == ["econ", "points"]
+
+
+def test_in_process_sweeps_keep_freed_memory_for_the_next_chunk():
+    """`mrc sweep` (in-process) asks glibc to reuse freed chunk arrays rather than fault in
+    fresh pages; where the C library is glibc the request is accepted."""
+    import platform
+
+    assert sweep_module.reuse_freed_memory() is (platform.libc_ver()[0] == "glibc")
