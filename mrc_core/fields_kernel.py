@@ -23,6 +23,7 @@ from numba import njit, prange
 from .atmosphere import GAMMA
 from .cruise import POINT_FIELDS
 from .drag import drag_rise_offset
+from .kernel import flat_read_only
 from .units import KT_TO_M_S, LB_TO_N, NM_TO_M, SPEED_UNITS_M_S
 
 # numba's on-disk cache is keyed on this file alone; the constants compiled in come from these
@@ -33,9 +34,11 @@ FLAG_FIELDS = ("thrust_feasible", "above_mmo")
 FLOAT_FIELDS = tuple(
     f for f in POINT_FIELDS if f not in (*FLAG_FIELDS, "mach", "converged", "iterations")
 )
+# the scratch block's rows: the float fields, the flags (as 0/1), the Mach numbers, φ(M), x^m
+_FLAG_ROW = len(FLOAT_FIELDS)
+_ROWS = _FLAG_ROW + len(FLAG_FIELDS) + 3
 _HALF_GAMMA = 0.5 * GAMMA
 _BLOCK = 256
-_ROWS = 20  # 15 float fields, 2 flags, the Mach numbers, φ(M), x^m
 _LAW_C, _LAW_D = 2, 3  # fuel.FUEL_LAW_CODES: φ = M^n, (1+M)^n; 1 for (a), (b)
 
 
@@ -102,8 +105,8 @@ def _fields(m, c, phi, power, per, scalars, prandtl_glauert, integer_m, f, j):
     f[12, j] = drag_n / LB_TO_N
     f[13, j] = thrust_n / LB_TO_N
     f[14, j] = margin_lb
-    f[15, j] = 1.0 if margin_lb >= -rtol * abs(thrust_n / LB_TO_N) else 0.0
-    f[16, j] = 1.0 if m > mmo else 0.0
+    f[_FLAG_ROW, j] = 1.0 if margin_lb >= -rtol * abs(thrust_n / LB_TO_N) else 0.0
+    f[_FLAG_ROW + 1, j] = 1.0 if m > mmo else 0.0
 
 
 @njit(parallel=True, error_model="numpy", cache=True, nogil=True)
@@ -115,10 +118,6 @@ def _fields_kernel(mach, ncond, repeat, per, scalars, law, integer_m, out, out_f
     field f goes to output row rows[f] (−1: not wanted), flag g to out_flags row flags[g]."""
     n_exp, lock_m = per[10], scalars[5]
     prandtl_glauert = scalars[11] > 0.0
-    scalars = (
-        scalars[0], scalars[1], scalars[2], scalars[3], scalars[4], scalars[5], scalars[6],
-        scalars[7], scalars[8], scalars[9], scalars[10], scalars[11], scalars[12],
-    )  # fmt: skip
     per_row = (ncond + _BLOCK - 1) // _BLOCK
     for b in prange((mach.shape[0] // (ncond * repeat)) * per_row):
         base = (b // per_row) * ncond
@@ -153,16 +152,7 @@ def _fields_kernel(mach, ncond, repeat, per, scalars, law, integer_m, out, out_f
                 row = flags[k]
                 if row >= 0:
                     for j in range(width):
-                        out_flags[row, (base + c0 + j) * repeat + r] = f[15 + k, j] > 0.0
-
-
-def _full(value, shape) -> np.ndarray:
-    """Contiguous read-only float64 of the whole `shape`, flat (the block loop reads every
-    array at the element's index: a shared value is repeated)."""
-    out = np.ascontiguousarray(np.broadcast_to(np.asarray(value, dtype=np.float64), shape))
-    out = out.reshape(-1).view()
-    out.flags.writeable = False
-    return out
+                        out_flags[row, (base + c0 + j) * repeat + r] = f[_FLAG_ROW + k, j] > 0.0
 
 
 def condition_terms(model) -> tuple:
@@ -208,11 +198,12 @@ def evaluate_fields(model, mach, fields, feasibility_rtol, per_condition_last=Fa
         # the conditions are not the trailing axes, or too few to fill a block (a Mach sweep
         # of one condition): each element gets its own copy of its condition's terms
         cond_shape, ncond = shape, size
-    mach_flat = _full(mach, shape)
-    per = tuple(_full(v, cond_shape) for v in model.fused_field_terms)
+    mach_flat = flat_read_only(mach, shape, full=True)
+    per = tuple(flat_read_only(v, cond_shape, full=True) for v in model.fused_field_terms)
     lock_m = float(ac.lock_exponent_m)
-    scalars = np.array(
-        [
+    scalars = tuple(  # a tuple: `_fields` unpacks it, with no array view per element
+        float(v)
+        for v in (
             ac.cd0,
             ac.k_induced,
             ac.k_camber,
@@ -226,8 +217,7 @@ def evaluate_fields(model, mach, fields, feasibility_rtol, per_condition_last=Fa
             ac.mmo,
             1.0 if cond.prandtl_glauert else 0.0,
             feasibility_rtol,
-        ],
-        dtype=np.float64,
+        )
     )
     integer_m = lock_m.is_integer() and 1.0 <= lock_m <= 8.0
     rows = np.array([floats.index(f) if f in floats else -1 for f in FLOAT_FIELDS])

@@ -973,11 +973,12 @@ def _fallback_kernel(fields, law, wave, ratios, index, stage, econ_fail, what, m
         _robust_point(fields, law, wave, ratios, i, what, mach, ok, iters, redo_mrc, s > 0, econ)
 
 
-def flat_read_only(value, shape):
+def flat_read_only(value, shape, full=False):
     """Contiguous read-only float64, length 1 when the value is the same for every point (read-only
-    throughout, so that every call has the same argument types: one compiled specialisation)."""
+    throughout, so that every call has the same argument types: one compiled specialisation).
+    `full`: the whole `shape` even then (a loop that reads every array at the point's index)."""
     a = np.asarray(value, dtype=np.float64)
-    if a.size == 1:
+    if a.size == 1 and not full:
         out = a.reshape(1).copy()
     else:
         out = np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(-1)
