@@ -21,6 +21,10 @@ def _positive_int(text: str) -> int:
 
 
 def run_sweep_command(args) -> int:
+    if args.workers:  # before the imports below: the server imports the stack beside them
+        from .workers import start_worker_server
+
+        start_worker_server(args.workers)
     from .sweep import reuse_freed_memory, run_sweep
 
     if not (args.workers or args.scheduler):

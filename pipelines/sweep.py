@@ -748,32 +748,43 @@ def _execute_in_process(plan: Plan, pending: list[int], on_done) -> None:
             on_done(waiting.result())
 
 
-def _execute_dask(plan: Plan, pending: list[int], on_done, workers=None, scheduler=None) -> None:
-    from distributed import Client, LocalCluster, as_completed
+@contextmanager
+def _dask_client(workers=None, scheduler=None):
+    """A Client of the cluster at `scheduler`, or of a LocalCluster of `workers` processes
+    (forked from `workers.start_worker_server`'s preloaded server where the platform allows)."""
+    import dask
+    from distributed import Client, LocalCluster
 
-    cluster = None
+    from .workers import start_worker_server, worker_env
+
     if scheduler:
         try:
             client = Client(scheduler, timeout="20s")
         except (OSError, TimeoutError) as error:
             raise SweepError(f"cannot reach the Dask scheduler at {scheduler} ({error})") from None
-    else:
-        # the machine's cores shared among the worker processes (numba's and polars' threads)
-        threads = str(max(1, (os.cpu_count() or 1) // max(1, workers or 1)))
-        cluster = LocalCluster(
+        with client:
+            yield client
+        return
+    method = start_worker_server(workers)
+    with (
+        dask.config.set({"distributed.worker.multiprocessing-method": method}),
+        LocalCluster(
             n_workers=workers,
             threads_per_worker=1,
             processes=True,
             dashboard_address=None,
             host="127.0.0.1",
-            env={
-                "NUMBA_NUM_THREADS": threads,
-                "POLARS_MAX_THREADS": threads,
-                "OMP_WAIT_POLICY": os.environ["OMP_WAIT_POLICY"],
-            },
-        )
-        client = Client(cluster)
-    try:
+            env=worker_env(workers),
+        ) as cluster,
+        Client(cluster) as client,
+    ):
+        yield client
+
+
+def _execute_dask(plan: Plan, pending: list[int], on_done, workers=None, scheduler=None) -> None:
+    from distributed import as_completed
+
+    with _dask_client(workers, scheduler) as client:
         prefix = f"mrc-chunk-{plan.spec.hash[:12]}-{uuid.uuid4().hex[:6]}"
         futures = [
             client.submit(run_chunk, plan, i, key=f"{prefix}-{i}", pure=False, retries=2)
@@ -782,10 +793,6 @@ def _execute_dask(plan: Plan, pending: list[int], on_done, workers=None, schedul
         for future in as_completed(futures):
             on_done(future.result())
             future.release()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
 
 
 def run_sweep(

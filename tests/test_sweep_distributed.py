@@ -86,6 +86,28 @@ def test_workers_2_gives_the_in_process_dataset(reference, tmp_path):
     assert_same_dataset(out, expected)
 
 
+# evaluated by `eval` in the worker: a function of this module would import it, and with it
+# the whole package, into the worker
+WORKER_STATE = (
+    "__import__('numba').config.NUMBA_NUM_THREADS, "
+    "sorted(m for m in ('mrc_core.kernel', 'polars') if m in __import__('sys').modules)"
+)
+
+
+def test_local_cluster_workers_fork_from_the_preloaded_server():
+    from pipelines.sweep import _dask_client
+    from pipelines.workers import start_worker_server, worker_env
+
+    threads = int(worker_env(2)["NUMBA_NUM_THREADS"])
+    with _dask_client(workers=2) as client:
+        states = list(client.run(eval, WORKER_STATE).values())
+    assert states == [(threads, ["mrc_core.kernel"])] * 2
+    # a server started for one thread count is not reused for another: those workers spawn
+    other = "forkserver" if worker_env(1) == worker_env(2) else "spawn"
+    assert start_worker_server(2) == "forkserver"
+    assert start_worker_server(1) == other
+
+
 def test_killed_worker_loses_and_duplicates_nothing(reference, tmp_path):
     from distributed import Client
 
