@@ -72,7 +72,10 @@ MANIFEST = "manifest.json"
 LOCK = ".mrc-sweep.lock"  # held (flock) by the running driver; ignored when DIR is checked
 POINTS_DIR = "points"
 ECON_DIR = "econ"
-MANIFEST_INTERVAL_S = 1.0
+# the manifest's per-chunk status is rewritten at most this often during a run (resuming relies
+# on the part files, not on it): replacing it frees the old file's blocks, which on a file
+# system mounted with `discard` waits for the disk (≈ 45 ms here, on the thread that solves)
+MANIFEST_INTERVAL_S = 5.0
 TMP_PATTERN = re.compile(r"^\.part-\d+\.parquet\.[0-9a-f-]+\.tmp$")
 PART_PATTERN = re.compile(r"^part-(\d+)\.parquet$")
 # snappy: ~45 % less CPU than zstd level 1 for ~10 % more bytes (the write is the costliest step)
@@ -380,7 +383,11 @@ def _write_temporary(table: pl.DataFrame, final: Path) -> Path:
     final.parent.mkdir(parents=True, exist_ok=True)
     tmp = final.parent / f".{final.name}.{os.getpid()}-{uuid.uuid4().hex[:12]}.tmp"
     try:
-        table.write_parquet(tmp, compression=PARQUET_COMPRESSION, row_group_size=1 << 20)
+        # a file opened here, new and never truncated: polars opens a path twice with O_TRUNC,
+        # and ext4 then allocates and starts writing the file's blocks in close() (its
+        # replace-via-truncate safeguard, auto_da_alloc), which blocked the writer for seconds
+        with open(tmp, "xb") as file:
+            table.write_parquet(file, compression=PARQUET_COMPRESSION, row_group_size=1 << 20)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
