@@ -503,7 +503,7 @@ def solve_envelope(model: Model, backend: str = "auto") -> dict[str, Root]:
     """M_MD and the thrust-limited maximum level-flight Mach (MCT), on the chosen backend."""
     wave, thrust_terms = model.cond.wave, thrust_coefficients(model)
     if resolve_backend(backend) == "numba":
-        from .kernel import solve_min_drag_max_level
+        from .envelope_kernel import solve_min_drag_max_level
 
         return solve_min_drag_max_level(model.params, wave, thrust_terms)
     min_drag = solve_min_drag(model.params, wave)

@@ -1082,32 +1082,6 @@ def solve_mrc_lrc_econ_robust(params: Params, wave, cost_ratio=None, *, lrc=True
     return _solve(params, wave, cost_ratio, lrc, False)
 
 
-@njit(parallel=True, **_JIT)
-def _md_max_level_kernel(fields, law, wave, t0, d1, d2, size, mach, ok, iters):
-    """`solver.solve_min_drag` and `solver.solve_max_level` per point. Outputs (2, size)."""
-    for i in prange(size):
-        p = _params_at(fields, law, i)
-        w = _at(wave, i)
-        mach_md = math.sqrt(p.k * math.sqrt(p.k_induced / p.cd0))
-        m0, ok0, it0 = _newton_min_drag(p, w, 0.0, 0.5 * mach_md, M_HI, mach_md, True)
-        start = m0 if ok0 else M_HI
-        thrust = (_at(t0, i), _at(d1, i), _at(d2, i))
-        m1, ok1, it1 = _newton_max_level(p, w, thrust, start, M_HI, M_HI, ok0)
-        mach[0, i], ok[0, i], iters[0, i] = m0, ok0, it0
-        mach[1, i], ok[1, i], iters[1, i] = m1, ok1, it0 + it1
-
-
-def solve_min_drag_max_level(params: Params, wave, thrust) -> dict[str, Root]:
-    """M_MD and the thrust-limited maximum level-flight Mach, as `solver.solve_min_drag` and
-    `solver.solve_max_level` give them; `thrust` = (t0, d1, d2) of `cruise.thrust_coefficients`."""
-    shape, size, fields, wave, thrust, (mach, ok, iters) = _pack(params, wave, thrust, 2)
-    _md_max_level_kernel(fields, np.int64(params.law), wave, *thrust, size, mach, ok, iters)
-    return {
-        name: Root(mach[j].reshape(shape), ok[j].reshape(shape), iters[j].reshape(shape))
-        for j, name in enumerate(("md", "max_level"))
-    }
-
-
 def fallback_mask(params: Params, wave, cost_ratio=None, *, lrc=True) -> np.ndarray:
     """Where the fast path hands a point to the robust path (for tests and diagnostics): 0 where
     it does not, else the stage that failed its checks (1 free MRC, 2 wave MRC, 3 LRC, 4 ECON).
@@ -1120,11 +1094,12 @@ def fallback_mask(params: Params, wave, cost_ratio=None, *, lrc=True) -> np.ndar
 
 
 def warm_up() -> None:
-    """Compile (or load from numba's on-disk cache) every kernel of this module and of
-    `fields_kernel`, including the robust fallback that only points failing the fast path's
-    checks reach, so that no later call pays a compile. The first run on a machine takes a few
-    minutes; later ones < 1 s."""
+    """Compile (or load from numba's on-disk cache) every kernel of this module, of
+    `fields_kernel` and of `envelope_kernel`, including the robust fallback that only points
+    failing the fast path's checks reach, so that no later call pays a compile. The first run
+    on a machine takes a few minutes; later ones < 1 s."""
     from .cruise import build_model, conditions, cost_ratio, evaluate_at_mach, thrust_coefficients
+    from .envelope_kernel import solve_min_drag_max_level
 
     # the Prandtl–Glauert polar always takes the robust fallback, so it compiles that path too
     for prandtl_glauert in (False, True):
@@ -1138,4 +1113,4 @@ def warm_up() -> None:
         solve_mrc_lrc_econ_multi(params, wave, [ratio, 2.0 * ratio])
         evaluate_at_mach(model, np.array([0.8, 0.82]), backend="numba")  # `fields_kernel`
     solve_mrc_lrc_econ_robust(params, wave, ratio)
-    solve_min_drag_max_level(params, wave, thrust_coefficients(model))
+    solve_min_drag_max_level(params, wave, thrust_coefficients(model))  # `envelope_kernel`

@@ -211,6 +211,37 @@ def test_min_drag_and_max_level_kernel_equals_numpy_path():
         assert reference["max_level"].converged.any() and not reference["max_level"].converged.all()
 
 
+def test_envelope_block_path_is_bitwise_the_per_point_solve():
+    """The lockstep-block M_MD and max-level solves take the per-point solves' iterates: the
+    same Mach bit for bit, flags and iterations, for every case the block path takes (no
+    Prandtl–Glauert, m of 2, 3, 4) and beside the points it leaves to the per-point solves."""
+    from mrc_core.cruise import build_model, conditions, thrust_coefficients
+    from mrc_core.envelope_kernel import block_path_points, solve_min_drag_max_level
+
+    rng = np.random.default_rng(11)
+    n = 6000
+    model = build_model(
+        conditions(
+            altitude_ft=rng.uniform(5000, 45000, n),
+            weight_lb=rng.uniform(200000, 560000, n),
+            sweep_deg=rng.uniform(0, 45, n),
+            wave_drag=rng.random(n) < 0.7,
+        )
+    )
+    lock = rng.choice([2.0, 3.0, 4.0, 4.0, 4.0, 4.5, 5.0], n)
+    pg = (rng.random(n) < 0.1).astype(float)
+    params = model.params._replace(m=lock, prandtl_glauert=pg)
+    assert 0.4 < block_path_points(params).mean() < 0.9  # both paths are exercised
+    thrust = thrust_coefficients(model)
+    block = solve_min_drag_max_level(params, model.cond.wave, thrust)
+    per_point = solve_min_drag_max_level(params, model.cond.wave, thrust, robust=True)
+    for name in ("md", "max_level"):
+        _assert_identical(block[name], per_point[name], name)
+    flags = per_point["max_level"].converged
+    assert flags.mean() > 0.5 and not flags.all()  # both outcomes are exercised
+    assert (per_point["md"].iterations > 3).mean() > 0.2  # wave drag at M_MD: real iterations
+
+
 def _assert_identical(a, b, name):
     np.testing.assert_array_equal(a.mach, b.mach, err_msg=name)  # bitwise (NaN where not)
     np.testing.assert_array_equal(a.converged, b.converged, err_msg=name)
@@ -405,7 +436,7 @@ def test_fused_point_fields_per_condition_last_axis():
             evaluate_at_mach(model, mach.T, backend=backend, per_condition_last=True)
 
 
-@pytest.mark.parametrize("module", ["kernel", "fields_kernel"])
+@pytest.mark.parametrize("module", ["kernel", "fields_kernel", "envelope_kernel"])
 def test_compiled_modules_name_the_sources_they_freeze(module):
     """numba caches a compiled kernel by its own file only: each kernel module records the
     digests of the modules whose functions and constants it compiles in, so that a change
