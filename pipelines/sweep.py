@@ -33,7 +33,6 @@ from pathlib import Path
 
 import numpy as np
 import polars as pl
-import pyarrow.parquet as pq
 
 from mrc_core.atmosphere import Atmosphere, isa
 from mrc_core.cruise import (
@@ -539,6 +538,8 @@ def _new_manifest(plan: Plan, estimate: int) -> dict:
 
 def _scan_parts(out: Path, plan: Plan) -> set[int]:
     """Indices of committed chunks; stale temporaries are removed, anything else is refused."""
+    import pyarrow.parquet as pq  # here, not at the top: Dask workers never need it (≈ 0.17 s)
+
     expected = {}
     for chunk in plan.chunks:
         expected[plan.relative_path(POINTS_DIR, chunk)] = (chunk, "points")

@@ -12,8 +12,8 @@ What the server may hold is limited by what survives a fork:
 - no kernel is run or even loaded from numba's cache there: loading a parallel kernel starts
   GNU OpenMP (numba's threading layer here), and a child forked after that aborts ("fork()
   called from a process already using GNU OpenMP");
-- polars and pyarrow are left to the workers: importing them starts their allocators'
-  background threads, which a fork does not carry, and workers forked with them held
+- polars (and pandera, which imports it) is left to the workers: importing it starts its
+  allocator's background threads, which a fork does not carry, and workers forked with it held
   125–170 MB more memory each.
 
 The server is started with the environment the workers need (numba's and polars' thread counts:
