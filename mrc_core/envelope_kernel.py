@@ -11,7 +11,8 @@ iteration of the per-point solve: the same Mach bit for bit, the same `converged
 The polar is `objective.drag_ratio_jet` written out for the common case, no Prandtl–Glauert
 factor and an integer Lock exponent m of 2–4 (its operations in its order, free of calls and
 branches); a point outside it (Prandtl–Glauert, m = 5, non-integer m, ...) is solved per point
-by `kernel`'s scalar solves, as before. ≈ 2× the per-point kernel on this machine.
+by `kernel`'s scalar solves, as before. ≈ 300 ns per point on one core here, against
+520–610 ns for the per-point solves.
 
 Importing this module raises ImportError when numba is missing (`cruise.resolve_backend`).
 """
@@ -187,7 +188,7 @@ def _load_block(fields, wave, thrust, block_path, i0, nb, sc):
         sc[_STATE, j] = 0.0 if fast else -1.0
 
 
-@njit(**_IL)
+@njit(error_model="numpy")
 def _per_point(fields, law, wave, thrust, i, mach, ok, iters):
     """`kernel`'s scalar solves for point i (those the block path does not take)."""
     p = _params_at(fields, law, i)
@@ -201,6 +202,22 @@ def _per_point(fields, law, wave, thrust, i, mach, ok, iters):
     mach[1, i], ok[1, i], iters[1, i] = m1, ok1, it0 + it1
 
 
+@njit(**_IL)
+def _start_max_level(sc, nb):
+    """Save the M_MD solve's result; the max-level solve's bracket [M_MD, M_HI], from M_HI,
+    where M_MD converged."""
+    for j in range(nb):
+        converged = sc[_STATE, j] == 1.0
+        mach_md = sc[_X, j] if converged else math.nan
+        sc[_MD, j] = mach_md
+        sc[_MD_OK, j] = 1.0 if converged else 0.0
+        sc[_MD_IT, j] = sc[_IT, j]
+        sc[_LO, j] = mach_md if converged else M_HI
+        sc[_HI, j] = M_HI
+        sc[_X, j] = M_HI
+        sc[_STATE, j] = 0.0 if (converged & (sc[_FAST, j] == 1.0)) else -1.0
+
+
 @njit(parallel=True, **_JIT)
 def _envelope_kernel(fields, law, wave, thrust, block_path, size, mach, ok, iters):
     """M_MD (row 0) and max level (row 1) of every point, in blocks where `block_path`."""
@@ -210,18 +227,12 @@ def _envelope_kernel(fields, law, wave, thrust, block_path, size, mach, ok, iter
         sc = np.empty((_NROWS, _B))
         idx = np.empty(_B, dtype=np.int64)
         _load_block(fields, wave, thrust, block_path, i0, nb, sc)
-        _solve_block(False, sc, nb, idx)
-        for j in range(nb):  # max level: bracket [M_MD, M_HI] from M_HI, where M_MD converged
-            converged = sc[_STATE, j] == 1.0
-            mach_md = sc[_X, j] if converged else math.nan
-            sc[_MD, j] = mach_md
-            sc[_MD_OK, j] = 1.0 if converged else 0.0
-            sc[_MD_IT, j] = sc[_IT, j]
-            sc[_LO, j] = mach_md if converged else M_HI
-            sc[_HI, j] = M_HI
-            sc[_X, j] = M_HI
-            sc[_STATE, j] = 0.0 if (converged & (sc[_FAST, j] == 1.0)) else -1.0
-        _solve_block(True, sc, nb, idx)
+        # one call site, so the solve is compiled once: 30 s on a cold cache instead of 60,
+        # for ≈ 7 % of its speed (the residual then chooses between its two forms per pass)
+        for stage in range(2):
+            if stage == 1:
+                _start_max_level(sc, nb)
+            _solve_block(stage == 1, sc, nb, idx)
         for j in range(nb):
             i = i0 + j
             if sc[_FAST, j] == 0.0:
