@@ -26,7 +26,13 @@ import os
 from contextlib import contextmanager
 from multiprocessing import forkserver
 
-WORKER_MODULES = ("distributed", "mrc_core.cruise", "mrc_core.kernel", "mrc_core.fields_kernel")
+WORKER_MODULES = (
+    "distributed",
+    "mrc_core.cruise",
+    "mrc_core.kernel",
+    "mrc_core.fields_kernel",
+    "mrc_core.envelope_kernel",
+)
 _server = {}  # "threads": the per-worker thread count the running server was started with
 
 
