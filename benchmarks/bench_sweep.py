@@ -8,10 +8,11 @@ Each study runs twice per mode: with every output column (the default dataset) a
 `--subset` columns (default mrc_mach, mrc_range_nm, lrc_mach, econ_mach: what a designer
 screening a large study keeps). Each run is `python -m pipelines.cli sweep SPEC --out
 data/sweeps/bench-<mode>` in a subprocess; peak RSS is the largest sum of RSS over the process
-tree (driver + Dask workers), sampled every 0.1 s. Prints points/s, peak RSS and bytes on disk
-per run and ends with one JSON line {"points_per_s", "peak_rss_mb", "bytes_per_point", ...}:
-points/s and bytes of the fastest all-column mode (or of the subset when all columns are not
-run), `subset_points_per_s` of the fastest subset mode, RSS the largest of all runs.
+tree (driver + Dask workers), sampled every 0.1 s (PSS every 0.5 s: pages the processes share
+counted once). Prints points/s, peak RSS and bytes on disk per run and ends with one JSON line
+{"points_per_s", "peak_rss_mb", "bytes_per_point", ...}: points/s and bytes of the fastest
+all-column mode (or of the subset when all columns are not run), `subset_points_per_s` of the
+fastest subset mode, RSS the largest of all runs.
 """
 
 import argparse
@@ -62,17 +63,22 @@ def spec_text(points: int, columns: list[str] | None) -> tuple[str, int]:
     return "\n".join(lines) + "\n", len(alt) * len(wts) * 100
 
 
-def tree_rss(proc: psutil.Process) -> int:
-    total = 0
+def tree_memory(proc: psutil.Process, with_pss: bool) -> tuple[int, int]:
+    """RSS and (`with_pss`, a walk of every mapping: slower) PSS summed over the process tree.
+    Dask workers forked from the worker server share its pages: RSS counts them once per
+    process, PSS splits them among the sharers."""
+    rss = pss = 0
     try:
         for p in [proc] + proc.children(recursive=True):
             try:
-                total += p.memory_info().rss
+                info = p.memory_full_info() if with_pss else p.memory_info()
+                rss += info.rss
+                pss += info.pss if with_pss else 0
             except psutil.Error:
                 pass
     except psutil.Error:
         pass
-    return total
+    return rss, pss
 
 
 def run(spec: Path, out: Path, extra: list[str]) -> dict:
@@ -83,9 +89,10 @@ def run(spec: Path, out: Path, extra: list[str]) -> dict:
     started = time.perf_counter()
     proc = subprocess.Popen(args, cwd=REPO)
     watched = psutil.Process(proc.pid)
-    peak = 0
+    peak = peak_pss = samples = 0
     while proc.poll() is None:
-        peak = max(peak, tree_rss(watched))
+        rss, pss = tree_memory(watched, with_pss=samples % 5 == 0)
+        peak, peak_pss, samples = max(peak, rss), max(peak_pss, pss), samples + 1
         time.sleep(0.1)
     seconds = time.perf_counter() - started
     if proc.returncode != 0:
@@ -99,6 +106,7 @@ def run(spec: Path, out: Path, extra: list[str]) -> dict:
         "seconds": round(seconds, 2),
         "points_per_s": round(points / seconds, 1),
         "peak_rss_mb": round(peak / 2**20, 1),
+        "peak_pss_mb": round(peak_pss / 2**20, 1),
         "bytes_on_disk": size,
         "bytes_per_point": round(size / points, 1),
     }
@@ -135,7 +143,8 @@ def main(argv=None) -> int:
             results[f"{study}, {mode}"] = result
             print(
                 f"{mode:>12}: {result['points_per_s']:>12,.0f} points/s  "
-                f"{result['seconds']:8.1f} s  peak RSS {result['peak_rss_mb']:8,.0f} MB  "
+                f"{result['seconds']:8.1f} s  peak RSS {result['peak_rss_mb']:8,.0f} MB "
+                f"(PSS {result['peak_pss_mb']:,.0f} MB)  "
                 f"{result['bytes_on_disk'] / 1e9:6.2f} GB on disk "
                 f"({result['bytes_per_point']:.1f} B/point)"
             )
@@ -151,6 +160,7 @@ def main(argv=None) -> int:
     summary = {
         "points_per_s": headline["points_per_s"],
         "peak_rss_mb": max(r["peak_rss_mb"] for r in results.values()),
+        "peak_pss_mb": max(r["peak_pss_mb"] for r in results.values()),
         "bytes_per_point": headline["bytes_per_point"],
         "subset_points_per_s": subset["points_per_s"] if subset else None,
         "subset_seconds": subset["seconds"] if subset else None,
