@@ -451,8 +451,14 @@ def commit_solved(plan: Plan, chunk: Chunk, solved: SolvedChunk, started: float)
     return commit_chunk(plan, chunk, points, econ, started)
 
 
-def run_chunk(plan: Plan, index: int) -> dict:
-    """Compute, validate and commit one chunk (the unit of work on Dask workers)."""
+def run_chunk(plan: Plan, index: int, announce: bool = False) -> dict:
+    """Compute, validate and commit one chunk (the unit of work on Dask workers). `announce`:
+    say on this process's stderr when numba compiles (`mrc_core.cli.announce_compiles`): on a
+    cold cache each worker compiles the kernels itself, minutes the driver cannot see."""
+    if announce:
+        from mrc_core.cli import announce_compiles
+
+        announce_compiles()
     started = time.perf_counter()
     chunk = plan.chunks[index]
     return commit_solved(plan, chunk, solve_chunk(plan, chunk), started)
@@ -789,13 +795,15 @@ def _dask_client(workers=None, scheduler=None):
         yield client
 
 
-def _execute_dask(plan: Plan, pending: list[int], on_done, workers=None, scheduler=None) -> None:
+def _execute_dask(
+    plan: Plan, pending: list[int], on_done, workers=None, scheduler=None, announce=False
+) -> None:
     from distributed import as_completed
 
     with _dask_client(workers, scheduler) as client:
         prefix = f"mrc-chunk-{plan.spec.hash[:12]}-{uuid.uuid4().hex[:6]}"
         futures = [
-            client.submit(run_chunk, plan, i, key=f"{prefix}-{i}", pure=False, retries=2)
+            client.submit(run_chunk, plan, i, announce, key=f"{prefix}-{i}", pure=False, retries=2)
             for i in pending
         ]
         for future in as_completed(futures):
@@ -908,7 +916,7 @@ def _run(plan: Plan, manifest, done, workers, scheduler, backend, quiet, progres
     gc.freeze()
     try:
         if pending and (workers or scheduler):
-            _execute_dask(plan, pending, on_done, workers=workers, scheduler=scheduler)
+            _execute_dask(plan, pending, on_done, workers, scheduler, announce=not quiet)
         elif pending:
             _execute_in_process(plan, pending, on_done)
     finally:

@@ -239,6 +239,29 @@ def test_chunk_model_from_gathered_constants_is_the_per_point_model(tmp_path, mo
         assert all(np.array_equal(a, b) for a, b in zip(gathered.korn, per_point.korn, strict=True))
 
 
+def test_dask_chunks_announce_compiles_unless_quiet(tmp_path, monkeypatch):
+    """On a cold numba cache each Dask worker compiles the kernels itself, for minutes the
+    driver's own compile notice cannot see: the chunks it sends ask the workers to say so,
+    unless the sweep is quiet."""
+    import mrc_core.cli
+
+    spec = write_spec(tmp_path)
+    plan, _, _ = sweep_module.prepare(load_spec(spec), tmp_path / "chunks", chunk_size=16)
+    calls = []
+    monkeypatch.setattr(mrc_core.cli, "announce_compiles", lambda: calls.append("worker"))
+    sweep_module.run_chunk(plan, 0)
+    assert calls == []
+    sweep_module.run_chunk(plan, 1, announce=True)
+    assert calls == ["worker"]
+    asked = []
+    monkeypatch.setattr(
+        sweep_module, "_execute_dask", lambda *args, announce, **kw: asked.append(announce)
+    )
+    for quiet in (True, False):
+        run_sweep(spec, tmp_path / f"dask-{quiet}", workers=2, chunk_size=16, quiet=quiet)
+    assert asked == [False, True]
+
+
 def test_axis_positions_are_unravel_index():
     rng = np.random.default_rng(7)
     for _ in range(300):
