@@ -22,7 +22,16 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .kernel import _at, _newton_max_level, _newton_min_drag, _pack, _params_at
+from .kernel import (
+    _at,
+    _compact,
+    _load,
+    _newton_max_level,
+    _newton_min_drag,
+    _pack,
+    _params_at,
+    _roots,
+)
 from .solver import M_HI, MAX_ITERATIONS, TOLERANCE, Root
 
 # numba's on-disk cache is keyed on this file alone (see kernel.COMPILED_FROM): the per-point
@@ -123,18 +132,6 @@ def _newton_step(max_level, sc, j, iteration):
 
 
 @njit(**_IL)
-def _live_points(sc, nb, idx, cnt):
-    """The live points of the block (cnt < 0) or of idx[:cnt], into idx: their count."""
-    out = 0
-    for t in range(nb if cnt < 0 else cnt):
-        j = t if cnt < 0 else idx[t]
-        if sc[_STATE, j] == 0.0:
-            idx[out] = j
-            out += 1
-    return out
-
-
-@njit(**_IL)
 def _solve_block(max_level, sc, nb, idx):
     """`kernel._make_newton` for the block's points in state 0 (others are -1), on the bracket
     [_LO, _HI] from _X: on return state 1 where it converged (root in _X, its iteration in
@@ -162,7 +159,7 @@ def _solve_block(max_level, sc, nb, idx):
         if pending == 0:
             break
         if _SPARSE * pending <= nb:
-            cnt = _live_points(sc, nb, idx, cnt)
+            cnt = _compact(sc[_STATE], nb, idx, cnt)
     for j in range(nb):
         sc[_IT, j] = float(MAX_ITERATIONS) if sc[_STATE, j] == 0.0 else sc[_IT, j]
 
@@ -172,15 +169,13 @@ def _load_block(fields, wave, thrust, block_path, i0, nb, sc):
     """The block's rows, which points the block path takes (_FAST), and the M_MD solve's start:
     bracket [M_MD,0/2, M_HI] from the wave-free M_MD,0 (A4)."""
     for r in range(_N_FIELDS):
-        for j in range(nb):
-            sc[r, j] = _at(fields[r], i0 + j)
+        _load(fields[r], sc[r], i0, nb)
     for r in range(3):
-        for j in range(nb):
-            sc[_T0 + r, j] = _at(thrust[r], i0 + j)
+        _load(thrust[r], sc[_T0 + r], i0, nb)
+    _load(wave, sc[_W], i0, nb)
+    _load(block_path, sc[_FAST], i0, nb)
     for j in range(nb):
-        sc[_W, j] = _at(wave, i0 + j)
-        fast = _at(block_path, i0 + j)
-        sc[_FAST, j] = 1.0 if fast else 0.0
+        fast = sc[_FAST, j] == 1.0
         mach_md = math.sqrt(sc[_K, j] * math.sqrt(sc[_KI, j] / sc[_CD0, j]))
         sc[_LO, j] = 0.5 * mach_md
         sc[_HI, j] = M_HI
@@ -220,7 +215,7 @@ def _start_max_level(sc, nb):
 
 @njit(parallel=True, **_JIT)
 def _envelope_kernel(fields, law, wave, thrust, block_path, size, mach, ok, iters):
-    """M_MD (row 0) and max level (row 1) of every point, in blocks where `block_path`."""
+    """M_MD (row 0) and max level (row 1) of every point, in blocks where `block_path` is 1."""
     for c in prange((size + _B - 1) // _B):
         i0 = c * _B
         nb = min(_B, size - i0)
@@ -260,12 +255,8 @@ def solve_min_drag_max_level(params, wave, thrust, *, robust=False) -> dict[str,
     """M_MD and the thrust-limited maximum level-flight Mach, as `solver.solve_min_drag` and
     `solver.solve_max_level` give them; `thrust` = (t0, d1, d2) of `cruise.thrust_coefficients`.
     `robust=True` solves every point per point (the reference the block path is tested on)."""
-    shape, size, fields, wave, thrust, (mach, ok, iters) = _pack(params, wave, thrust, 2)
-    block = np.zeros(1, dtype=np.bool_) if robust else block_path_points(params)
-    block = np.ascontiguousarray(np.broadcast_to(block, shape) if block.size > 1 else block)
+    block = False if robust else block_path_points(params)
+    shape, size, fields, wave, extras, outputs = _pack(params, wave, (*thrust, block), 2)
     law = np.int64(params.law)
-    _envelope_kernel(fields, law, wave, tuple(thrust), block.reshape(-1), size, mach, ok, iters)
-    return {
-        name: Root(mach[j].reshape(shape), ok[j].reshape(shape), iters[j].reshape(shape))
-        for j, name in enumerate(("md", "max_level"))
-    }
+    _envelope_kernel(fields, law, wave, tuple(extras[:3]), extras[3], size, *outputs)
+    return {name: _roots(shape, outputs, j) for j, name in enumerate(("md", "max_level"))}
