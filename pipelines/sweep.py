@@ -393,16 +393,6 @@ def _write_temporary(table: pl.DataFrame, final: Path) -> Path:
     return tmp
 
 
-def _write_atomic(table: pl.DataFrame, final: Path) -> int:
-    tmp = _write_temporary(table, final)
-    try:
-        size = tmp.stat().st_size
-        os.replace(tmp, final)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return size
-
-
 def _validated_temporary(spec: Spec, table: pl.DataFrame, which: str, final: Path) -> Path:
     _validate(spec, table, which)
     return _write_temporary(table, final)
