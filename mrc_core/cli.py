@@ -217,9 +217,12 @@ def announce_compiles() -> None:
     event.register("numba:compile", _registered[0])
 
 
-def main(argv=None) -> int:
+def dispatch(parser: argparse.ArgumentParser, argv=None) -> int:
+    """Parse `argv` and run the chosen command: `error: <message>` on stderr and exit status 2
+    for bad input (a ValueError), the compile notice first for commands that run a kernel
+    (not with --quiet). Shared by `mrc` and `python -m pipelines.cli`."""
     try:
-        args = build_parser().parse_args(argv)
+        args = parser.parse_args(argv)
         if args.command != "critical-mach" and not getattr(args, "quiet", False):
             announce_compiles()
         return args.func(args)
@@ -231,6 +234,10 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+
+
+def main(argv=None) -> int:
+    return dispatch(build_parser(), argv)
 
 
 def run(entry=None) -> None:

@@ -124,28 +124,12 @@ def register(subparsers) -> None:
     summarize.set_defaults(func=run_summarize_command)
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        raise ValueError(message)
-
-
 def main(argv=None) -> int:
-    parser = _Parser(prog="mrc")
-    commands = parser.add_subparsers(dest="command", parser_class=_Parser, required=True)
-    register(commands)
-    try:
-        args = parser.parse_args(argv)
-        if not getattr(args, "quiet", False):
-            from mrc_core.cli import announce_compiles
+    from mrc_core.cli import Parser, dispatch
 
-            announce_compiles()
-        return args.func(args)
-    except ValueError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return 130
+    parser = Parser(prog="mrc")
+    register(parser.add_subparsers(dest="command", parser_class=Parser, required=True))
+    return dispatch(parser, argv)
 
 
 if __name__ == "__main__":

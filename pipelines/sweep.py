@@ -929,10 +929,18 @@ def _run(plan: Plan, manifest, done, workers, scheduler, backend, quiet, progres
     if not quiet:
         print(
             f"sweep: {run['rows_run']:,} points in {run['seconds']:.1f} s "
-            f"({run['points_per_s'] or 0:,.0f} points/s), {spec.n_points:,} in {out}",
+            f"({_rate(run['points_per_s'])} points/s), {spec.n_points:,} in {out}",
             file=sys.stderr,
         )
     return manifest
+
+
+def _rate(per_s) -> str:
+    """A rate for the summary line: whole numbers with separators, three significant digits
+    below 100 (a tiny study that spent its time compiling runs at a fraction of a point/s)."""
+    if not per_s:
+        return "0"
+    return f"{per_s:,.0f}" if per_s >= 100 else f"{per_s:.3g}"
 
 
 def dataset_bytes(out) -> int:

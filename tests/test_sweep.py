@@ -282,6 +282,14 @@ def test_rerun_complete_is_a_no_op(small_sweep):
     assert {p: (out / p).stat().st_mtime_ns for p in part_files(out)} == before
 
 
+def test_summary_line_rate_keeps_slow_rates():
+    """A tiny study that spent its time compiling must not print "0 points/s"."""
+    assert sweep_module._rate(0.1234) == "0.123"
+    assert sweep_module._rate(57.25) == "57.2"
+    assert sweep_module._rate(1_234_567.8) == "1,234,568"
+    assert sweep_module._rate(None) == "0"
+
+
 def test_summarize_best_designs(small_sweep, capsys):
     _, out = small_sweep
     points = read_table(out).filter(pl.col("mrc_converged"))
