@@ -13,7 +13,8 @@ points/s over it (the issue's "speedup ≥ 1,500× over per-point scipy"); the n
 printed on its own line. The
 load average is printed too: the machine may be shared.
 
-Ends with one JSON line. Run `python benchmarks/bench_solver.py --points 100000` for a quick run.
+Prints the issue's targets beside this run's values (met or missed, not asserted) and ends
+with one JSON line. Run `python benchmarks/bench_solver.py --points 100000` for a quick run.
 """
 
 import argparse
@@ -25,6 +26,7 @@ import tracemalloc
 import numpy as np
 import psutil
 from scipy.optimize import brentq, minimize_scalar
+from targets import report_targets
 
 from mrc_core.cruise import build_model, conditions, cost_ratio
 from mrc_core.kernel import fallback_mask, solve_mrc_lrc_econ, solve_mrc_lrc_econ_multi
@@ -195,6 +197,16 @@ def main():
     print(
         f"    memory: tracemalloc peak of the triple call {traced_peak / 2**20:.1f} MB; "
         f"process RSS growth after building inputs and kernel calls {rss_kernel / 2**20:.1f} MB"
+    )
+    rate = "{:,.0f}/s".format
+    report_targets(
+        [
+            ("MRC alone, points/s", mrc_rate, "≥", 25e6, rate),
+            ("MRC+LRC+ECON, points/s", triple_rate, "≥", 5e6, rate),
+            ("speedup over per-point scipy", mrc_rate / scipy_rate, "≥", 1500.0, "{:,.0f}x".format),
+            ("max |dM| vs scipy", d_polished, "≤", 1e-6, "{:.1e}".format),
+            ("peak memory, MB", traced_peak / 2**20, "≤", 1024.0, "{:,.0f}".format),
+        ]
     )
     print(
         json.dumps(

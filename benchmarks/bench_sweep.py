@@ -12,7 +12,8 @@ tree (driver + Dask workers), sampled every 0.1 s (PSS every 0.5 s: pages the pr
 counted once). Prints points/s, peak RSS and bytes on disk per run and ends with one JSON line
 {"points_per_s", "peak_rss_mb", "bytes_per_point", ...}: points/s and bytes of the fastest
 all-column mode (or of the subset when all columns are not run), `subset_points_per_s` of the
-fastest subset mode, RSS the largest of all runs.
+fastest subset mode, RSS the largest of all runs. Before it, the issue's targets beside this
+run's values (`targets.report_targets`: printed, not asserted).
 """
 
 import argparse
@@ -25,6 +26,7 @@ import time
 from pathlib import Path
 
 import psutil
+from targets import report_targets
 
 REPO = Path(__file__).resolve().parent.parent
 OUT = REPO / "data" / "sweeps"
@@ -167,6 +169,17 @@ def main(argv=None) -> int:
         "points": args.points,
         "runs": results,
     }
+    rate, mb = "{:,.0f}/s".format, "{:,.0f}".format
+    rows = [(f"{k}, points/s", r["points_per_s"], "≥", 1e6, rate) for k, r in results.items()]
+    rows.append(("peak RSS of any run, MB", summary["peak_rss_mb"], "≤", 2048.0, mb))
+    if args.points < 10_000_000:
+        print("(the targets are stated for the 10 M-point study; this one is smaller)")
+    if subset and subset["points"] >= 10_000_000:  # 100 M points, a column subset, < 3 min
+        measured = subset["points"] >= 100_000_000
+        seconds = subset["seconds"] if measured else 100e6 / subset["points_per_s"]
+        label = "100 M subset, s" + ("" if measured else " (from this rate)")
+        rows.append((label, seconds, "≤", 180.0, "{:,.0f}".format))
+    report_targets(rows)
     print(json.dumps(summary, separators=(", ", ": ")))
     return 0 if math.isfinite(summary["points_per_s"]) else 1
 
