@@ -18,7 +18,9 @@ What the server may hold is limited by what survives a fork:
 
 The server is started with the environment the workers need (numba's and polars' thread counts:
 the machine's cores shared among the workers), because numba reads its thread count on import.
-A later LocalCluster in the same process that needs another thread count spawns its workers.
+A later LocalCluster in the same process that needs another thread count spawns its workers,
+and so does one in a process where something else already started the forkserver (without
+these imports and thread counts, which a running server cannot be given).
 """
 
 import multiprocessing
@@ -70,8 +72,16 @@ def start_worker_server(workers: int) -> str:
     env = worker_env(workers)
     if _server:
         return "forkserver" if _server["threads"] == env["NUMBA_NUM_THREADS"] else "spawn"
+    if _foreign_server_running():
+        return "spawn"
     multiprocessing.get_context("forkserver").set_forkserver_preload(list(WORKER_MODULES))
     with _environment(env):
         forkserver.ensure_running()
     _server["threads"] = env["NUMBA_NUM_THREADS"]
     return "forkserver"
+
+
+def _foreign_server_running() -> bool:
+    """Whether this process already has a forkserver that `start_worker_server` did not start
+    (multiprocessing keeps one per process; its pid is private, hence the getattr)."""
+    return getattr(forkserver._forkserver, "_forkserver_pid", None) is not None

@@ -108,6 +108,19 @@ def test_local_cluster_workers_fork_from_the_preloaded_server():
     assert start_worker_server(1) == other
 
 
+def test_a_forkserver_started_by_someone_else_is_not_used():
+    """A running server has neither the preload nor the thread counts: the workers spawn."""
+    probe = (
+        "from multiprocessing import forkserver\n"
+        "forkserver.ensure_running()\n"
+        "from pipelines.workers import start_worker_server\n"
+        "print(start_worker_server(2))\n"
+    )
+    run = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=REPO)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ["spawn"]
+
+
 def test_killed_worker_loses_and_duplicates_nothing(reference, tmp_path):
     from distributed import Client
 
