@@ -21,14 +21,18 @@ def _positive_int(text: str) -> int:
 
 
 def run_sweep_command(args) -> int:
+    in_process = not (args.workers or args.scheduler)
     if args.workers:  # before the imports below: the server imports the stack beside them
         from .workers import start_worker_server
 
         start_worker_server(args.workers)
-    from .sweep import reuse_freed_memory, run_sweep
+    if in_process:  # this process is the sweep's own (see `pipelines.memory`)
+        from .memory import keep_polars_freed_memory, reuse_freed_memory
 
-    if not (args.workers or args.scheduler):
-        reuse_freed_memory()  # this process is the sweep's own (see its docstring)
+        keep_polars_freed_memory()  # before .sweep imports polars
+        reuse_freed_memory()
+    from .sweep import run_sweep
+
     try:
         run_sweep(
             args.spec,

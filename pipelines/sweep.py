@@ -13,7 +13,6 @@ cluster (`scheduler=ADDRESS`). Workers write their own parts (DIR must be on a f
 worker sees); only chunk numbers, paths and counts travel back to the driver.
 """
 
-import ctypes
 import fcntl
 import gc
 import json
@@ -710,27 +709,6 @@ class _Progress:
     def close(self):
         if self.bar is not None:
             self.bar.stop()
-
-
-M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3  # glibc's mallopt parameters
-REUSED_BELOW_BYTES = 256 << 20
-
-
-def reuse_freed_memory() -> bool:
-    """Have glibc keep the arrays a chunk frees (all below 256 MB) on its heap for the next
-    chunk, instead of unmapping them and faulting fresh zeroed pages in again: ≈ 2.5 of the
-    ≈ 37 core-seconds of an every-column 10 M-point study were that page zeroing. Affects the
-    whole process (its freed memory is returned to the system less eagerly), so `mrc sweep`
-    calls it for in-process runs only, not the library nor Dask workers. False where the C
-    library is not glibc."""
-    try:
-        libc = ctypes.CDLL("libc.so.6")
-        return bool(
-            libc.mallopt(M_MMAP_THRESHOLD, REUSED_BELOW_BYTES)
-            and libc.mallopt(M_TRIM_THRESHOLD, 2 * REUSED_BELOW_BYTES)
-        )
-    except (OSError, AttributeError):
-        return False
 
 
 def _execute_in_process(plan: Plan, pending: list[int], on_done) -> None:

@@ -2,6 +2,7 @@
 
 import json
 import math
+import os
 import subprocess
 import sys
 
@@ -609,4 +610,32 @@ def test_in_process_sweeps_keep_freed_memory_for_the_next_chunk():
     fresh pages; where the C library is glibc the request is accepted."""
     import platform
 
-    assert sweep_module.reuse_freed_memory() is (platform.libc_ver()[0] == "glibc")
+    from pipelines.memory import reuse_freed_memory
+
+    assert reuse_freed_memory() is (platform.libc_ver()[0] == "glibc")
+
+
+def test_polars_allocator_setting_only_before_polars_and_never_over_the_users():
+    """The in-process sweep sets polars' jemalloc decay before polars is imported, in that
+    process only; once polars is loaded, or where the user set the variable, it is left."""
+    probe = (
+        "import os, sys\n"
+        "from pipelines.memory import POLARS_DECAY, keep_polars_freed_memory\n"
+        "assert 'polars' not in sys.modules\n"
+        "first = keep_polars_freed_memory()\n"
+        "print(first, os.environ['_RJEM_MALLOC_CONF'] == POLARS_DECAY)\n"
+        "del os.environ['_RJEM_MALLOC_CONF']\n"
+        "import polars\n"
+        "print(keep_polars_freed_memory(), POLARS_DECAY in os.environ['_RJEM_MALLOC_CONF'])\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "_RJEM_MALLOC_CONF"}
+    run = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, env=env)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ["True", "True", "False", "False"]
+    users = {**env, "_RJEM_MALLOC_CONF": "narenas:1"}
+    kept = subprocess.run(
+        [sys.executable, "-c", "from pipelines.memory import keep_polars_freed_memory as k; "
+         "import os; print(k(), os.environ['_RJEM_MALLOC_CONF'])"],
+        capture_output=True, text=True, env=users,
+    )  # fmt: skip
+    assert kept.stdout.split() == ["False", "narenas:1"], kept.stderr
