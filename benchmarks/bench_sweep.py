@@ -169,16 +169,16 @@ def main(argv=None) -> int:
         "points": args.points,
         "runs": results,
     }
-    rate, mb = "{:,.0f}/s".format, "{:,.0f}".format
+    rate, whole = "{:,.0f}/s".format, "{:,.0f}".format
     rows = [(f"{k}, points/s", r["points_per_s"], "≥", 1e6, rate) for k, r in results.items()]
-    rows.append(("peak RSS of any run, MB", summary["peak_rss_mb"], "≤", 2048.0, mb))
+    rows.append(("peak RSS of any run, MB", summary["peak_rss_mb"], "≤", 2048.0, whole))
     if args.points < 10_000_000:
         print("(the targets are stated for the 10 M-point study; this one is smaller)")
     if subset and subset["points"] >= 10_000_000:  # 100 M points, a column subset, < 3 min
         measured = subset["points"] >= 100_000_000
         seconds = subset["seconds"] if measured else 100e6 / subset["points_per_s"]
         label = "100 M subset, s" + ("" if measured else " (from this rate)")
-        rows.append((label, seconds, "≤", 180.0, "{:,.0f}".format))
+        rows.append((label, seconds, "≤", 180.0, whole))
     report_targets(rows)
     print(json.dumps(summary, separators=(", ", ": ")))
     return 0 if math.isfinite(summary["points_per_s"]) else 1

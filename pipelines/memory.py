@@ -19,11 +19,7 @@ REUSED_BELOW_BYTES = 256 << 20
 
 def reuse_freed_memory() -> bool:
     """Have glibc keep the arrays a chunk frees (all below 256 MB) on its heap for the next
-    chunk, instead of unmapping them and faulting fresh zeroed pages in again: ≈ 2.5 of the
-    ≈ 37 core-seconds of an every-column 10 M-point study were that page zeroing. Affects the
-    whole process (its freed memory is returned to the system less eagerly), so `mrc sweep`
-    calls it for in-process runs only, not the library nor Dask workers. False where the C
-    library is not glibc."""
+    chunk, instead of unmapping them (`mallopt`). False where the C library is not glibc."""
     try:
         libc = ctypes.CDLL("libc.so.6")
         return bool(
