@@ -43,7 +43,7 @@ from .units import (
     SPEED_UNITS_M_S,
     sar_si_to_nm_per_1000lb,
 )
-from .validation import check_choice, check_positive, check_range
+from .validation import check_choice, check_positive, check_range, format_number
 
 POINT_FIELDS = (
     "mach",
@@ -112,6 +112,21 @@ def _cost_index_fuel_rate_n_per_s(cost_index, unit: str):
     return cost_index * LB_TO_N / LB_TO_KG / 60.0
 
 
+def check_fuel(fuel_lb, aircraft: Aircraft) -> np.ndarray:
+    """The fuel on board, in (0, the airplane's fuel capacity] lb: more than its tanks hold is an
+    error, not a longer range (a larger tank is a different airplane file)."""
+    fuel_lb = check_positive("fuel_lb", fuel_lb, "lb")
+    capacity = aircraft.fuel_capacity_lb
+    over = fuel_lb > capacity
+    if over.any():
+        raise ValueError(
+            f"fuel_lb = {format_number(fuel_lb[over].flat[0])} lb is outside the valid range "
+            f"(0, {format_number(capacity)}] lb, the fuel capacity (fuel_capacity_lb) of "
+            f"aircraft {aircraft.name!r}"
+        )
+    return fuel_lb
+
+
 def conditions(
     aircraft: Aircraft | str = "reference",
     engine: Engine | str | None = None,
@@ -161,7 +176,7 @@ def conditions(
     tc = check_range("thickness_ratio", tc, 0.0, 0.25, low_open=True)
     isa_dev = check_range("isa_dev_c", isa_dev_c, -50.0, 50.0, "C")
     fuel_weight = aircraft.fuel_capacity_lb if fuel_lb is None else fuel_lb
-    fuel_weight = check_positive("fuel_lb", fuel_weight, "lb")
+    fuel_weight = check_fuel(fuel_weight, aircraft)
     reserve = check_range("reserve_fraction", reserve_fraction, 0.0, 1.0, high_open=True)
     wave = np.asarray(wave_drag)
     if wave.dtype != bool:

@@ -12,6 +12,11 @@ API_CASES = [
     ({"weight_lb": 0.0}, "weight_lb = 0 lb is outside the valid range (0, 2,000,000] lb"),
     ({"wing_area_ft2": 0.0}, "wing_area_ft2 = 0 ft2 is outside the valid range (0, 20,000] ft2"),
     ({"fuel_lb": -5.0}, "fuel_lb = -5 lb is outside the valid range (0, inf) lb"),
+    (
+        {"fuel_lb": 399999.0},
+        "fuel_lb = 399,999 lb is outside the valid range (0, 161,000] lb, the fuel capacity "
+        "(fuel_capacity_lb) of aircraft 'reference'",
+    ),
     ({"fuel_lb": 0.0}, "fuel_lb = 0 lb is outside the valid range (0, inf) lb"),
     ({"sweep_deg": 61.0}, "sweep_deg = 61 deg is outside the valid range [0, 60] deg"),
     ({"sweep_deg": -1.0}, "sweep_deg = -1 deg is outside the valid range [0, 60] deg"),
@@ -64,6 +69,7 @@ CLI_CASES = [
     ),
     (["--wing-area-ft2", "0"], "wing_area_ft2 = 0 ft2 is outside the valid range"),
     (["--fuel-lb", "0"], "fuel_lb = 0 lb is outside the valid range (0, inf)"),
+    (["--fuel-lb", "161001"], "fuel_lb = 161,001 lb is outside the valid range (0, 161,000] lb"),
     (["--sweep-deg", "75"], "sweep_deg = 75 deg is outside the valid range [0, 60] deg"),
     (["--altitude-ft", "80000"], "altitude_ft = 80,000 ft is outside the valid range"),
     (["--mach", "1.5"], "mach = 1.5 is outside the valid range (0, 1)"),

@@ -384,6 +384,10 @@ BAD_SPECS = [
     ("[axes]\nweight_lb = [100000]", ["axes.weight_lb: fuel_lb = 161", "burns the airplane's"]),
     ("[fixed]\nisa_dev_c = 80", ["fixed.isa_dev_c: isa_dev_c = 80 C is outside the valid range"]),
     (
+        "[fixed]\nfuel_lb = 200000",
+        ["fixed.fuel_lb: fuel_lb = 200,000 lb is outside the valid range (0, 161,000] lb"],
+    ),
+    (
         "[axes]\nengine = ['hbr']",
         ["axes.engine = 'hbr' is not an engine of airplane 'reference' (did you mean 'hbpr'?)"],
     ),
