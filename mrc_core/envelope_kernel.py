@@ -32,14 +32,15 @@ from .kernel import (
     _params_at,
     _roots,
 )
+from .objective import min_drag_mach_free
 from .solver import M_HI, MAX_ITERATIONS, TOLERANCE, Root
 
 # numba's on-disk cache is keyed on this file alone (see kernel.COMPILED_FROM): the per-point
 # solves are compiled in from kernel.py, and with them objective.py and solver.py
 COMPILED_FROM = {
-    "kernel.py": "1f545a692cc9ca00",
-    "objective.py": "c3f482472318e2a8",
-    "solver.py": "7622dd5a7f1fc1d3",
+    "kernel.py": "d2f8914e1a1c3981",
+    "objective.py": "d7959dae331cd029",
+    "solver.py": "a0ef4bdd73ec16d4",
 }
 _JIT = {"error_model": "numpy", "cache": True, "nogil": True}
 _IL = {"inline": "always", "error_model": "numpy"}
@@ -176,7 +177,7 @@ def _load_block(fields, wave, thrust, block_path, i0, nb, sc):
     _load(block_path, sc[_FAST], i0, nb)
     for j in range(nb):
         fast = sc[_FAST, j] == 1.0
-        mach_md = math.sqrt(sc[_K, j] * math.sqrt(sc[_KI, j] / sc[_CD0, j]))
+        mach_md = min_drag_mach_free(sc[_K, j], sc[_KI, j], sc[_CD0, j])
         sc[_LO, j] = 0.5 * mach_md
         sc[_HI, j] = M_HI
         sc[_X, j] = mach_md
@@ -188,7 +189,7 @@ def _per_point(fields, law, wave, thrust, i, mach, ok, iters):
     """`kernel`'s scalar solves for point i (those the block path does not take)."""
     p = _params_at(fields, law, i)
     w = _at(wave, i)
-    mach_md = math.sqrt(p.k * math.sqrt(p.k_induced / p.cd0))
+    mach_md = min_drag_mach_free(p.k, p.k_induced, p.cd0)
     m0, ok0, it0 = _newton_min_drag(p, w, 0.0, 0.5 * mach_md, M_HI, mach_md, True)
     start = m0 if ok0 else M_HI
     terms = (_at(thrust[0], i), _at(thrust[1], i), _at(thrust[2], i))

@@ -62,6 +62,7 @@ from .objective import (
     econ_residual,
     excess_thrust_residual,
     lrc_residual,
+    min_drag_mach_free,
     min_drag_residual,
     mrc_residual,
     onset_residual,
@@ -73,7 +74,7 @@ from .solver import LRC_SAR_FRACTION, M_HI, MAX_ITERATIONS, TOLERANCE, Root
 # numba's on-disk cache is keyed on this file alone, and compiled code freezes what it calls
 # from other modules (the objectives, TOLERANCE, ...): a change there must change this file too,
 # so the cached kernels are rebuilt. tests/test_kernel.py checks these digests (sha256[:16]).
-COMPILED_FROM = {"objective.py": "c3f482472318e2a8", "solver.py": "7622dd5a7f1fc1d3"}
+COMPILED_FROM = {"objective.py": "d7959dae331cd029", "solver.py": "a0ef4bdd73ec16d4"}
 _JIT = {"error_model": "numpy", "cache": True, "nogil": True}
 _FLOAT_FIELDS = tuple(name for name in Params._fields if name != "law")
 
@@ -146,7 +147,7 @@ def _free_mrc_guess(p, mach_md):
 @njit(error_model="numpy")
 def _mrc_point(p, wave):
     """`solver.solve_mrc` for one point."""
-    mach_md = math.sqrt(p.k * math.sqrt(p.k_induced / p.cd0))
+    mach_md = min_drag_mach_free(p.k, p.k_induced, p.cd0)
     lo = 0.5 * mach_md
     free, free_ok, free_it = _newton_mrc(p, 0.0, 0.0, lo, M_HI, _free_mrc_guess(p, mach_md), True)
     # solver.wave_drag_branch: wave drag active at the free root, or the free root beyond M_HI

@@ -14,7 +14,14 @@ Parameters are passed as one tuple `p` (see `Params`) so that numba specialises 
 
 from typing import NamedTuple
 
-from numba.extending import register_jitable
+import numpy as np
+
+try:
+    from numba.extending import register_jitable
+except ImportError:  # no numba: the numpy path calls the objectives as plain functions
+
+    def register_jitable(function):
+        return function
 
 
 class Params(NamedTuple):
@@ -32,6 +39,12 @@ class Params(NamedTuple):
     m: object  # Lock exponent (eq 10), ≥ 2
     law: int  # fuel law code: 0 (a), 1 (b), 2 (c), 3 (d)
     n: object  # fuel-law exponent n (eq 25–26)
+
+
+@register_jitable
+def min_drag_mach_free(k, k_induced, cd0):
+    """Wave-drag-free minimum-drag Mach: C_L = √(C_D0/K) (the v_MD of eq A4), from k = C_L·M²."""
+    return np.sqrt(k * np.sqrt(k_induced / cd0))
 
 
 @register_jitable

@@ -22,6 +22,7 @@ from .objective import (
     econ_residual,
     excess_thrust_residual,
     lrc_residual,
+    min_drag_mach_free,
     min_drag_residual,
     mrc_residual,
     onset_residual,
@@ -82,11 +83,6 @@ def newton_bracketed(
     return Root(np.where(converged, x, np.nan), converged, iterations)
 
 
-def min_drag_mach_free(p: Params):
-    """Wave-drag-free minimum-drag Mach: C_L = √(C_D0/K) (the v_MD of eq A4)."""
-    return np.sqrt(p.k * np.sqrt(p.k_induced / p.cd0))
-
-
 def free_mrc_guess(p: Params, mach_md):
     """Wave-drag-free analytic MRC Mach: A4 for laws (a)/(b), A9 for (c); law (d) uses A9 with the
     local exponent n·M/(1+M) of (1+M)^n, iterated three times (the paper's starting guess, §3)."""
@@ -137,7 +133,7 @@ def solve_mrc(p: Params, wave, condition=(mrc_residual, 0.0, 0.0), speed=1.0) ->
     """
     residual, aux_free, aux_wave = condition
     wave = np.asarray(wave, dtype=float)
-    mach_md = min_drag_mach_free(p)
+    mach_md = min_drag_mach_free(p.k, p.k_induced, p.cd0)
     lo = 0.5 * mach_md
     tol = TOLERANCE * speed
     free = newton_bracketed(
@@ -205,7 +201,7 @@ def solve_econ(p: Params, wave, mrc: Root, cost_ratio) -> Root:
 
 def solve_min_drag(p: Params, wave) -> Root:
     """Minimum-drag Mach M_MD (dD/dM = 0), from the wave-drag-free analytic value (A4)."""
-    mach_md = min_drag_mach_free(p)
+    mach_md = min_drag_mach_free(p.k, p.k_induced, p.cd0)
     return newton_bracketed(min_drag_residual, p, wave, 0.0, 0.5 * mach_md, M_HI, mach_md)
 
 
