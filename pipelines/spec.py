@@ -41,6 +41,7 @@ import numpy as np
 from mrc_core.aircraft import Aircraft, load_aircraft
 from mrc_core.cruise import COST_INDEX_MAX, COST_INDEX_UNITS, conditions
 from mrc_core.fuel import FUEL_LAWS
+from mrc_core.thrust import RATINGS
 from mrc_core.validation import check_range
 
 from .schemas import (
@@ -59,7 +60,7 @@ AXIS_KEYS = tuple(c for c in INPUT_COLUMNS if c not in ("point_id", *FIXED_COLUM
     "cost_index",
 )
 FIXED_INPUT_KEYS = FIXED_COLUMNS
-FIXED_KEYS = FIXED_INPUT_KEYS + ("cost_index_unit",)
+FIXED_KEYS = FIXED_INPUT_KEYS + ("cost_index_unit", "rating")
 RANGE_KEYS = ("start", "stop", "step")
 MAX_AXIS_LENGTH = 10_000_000
 MAX_CHUNK_SIZE = 10_000_000
@@ -92,6 +93,7 @@ class Spec:
     columns: tuple  # selected outputs, in ALL_OUTPUTS order
     chunk_size: int | None = None
     raw: dict = field(default_factory=dict, compare=False)
+    rating: str = "mct"  # the thrust rating of thrust available and max level (eq 24)
 
     def axis_values(self, name: str) -> tuple:
         return self.axes[name]
@@ -138,6 +140,9 @@ class Spec:
             "cost_index_unit": self.cost_index_unit,
             "fixed": dict(self.fixed),
             "columns": list(self.columns),
+            # left out at its default, so that datasets written before the key existed keep
+            # their hash (and can be resumed)
+            **({"rating": self.rating} if self.rating != "mct" else {}),
         }
 
     @property
@@ -157,6 +162,7 @@ class Spec:
                 "engine_source": self.engine_source,
                 "cost_index": list(self.cost_index),
                 "cost_index_unit": self.cost_index_unit,
+                "rating": self.rating,
                 "fixed": dict(self.fixed),
                 "columns": list(self.columns),
             },
@@ -395,6 +401,11 @@ def spec_from_dict(data: dict, source: str = "<spec>", base_dir=None) -> Spec:
         raise SpecError(
             f"{src}: fixed.cost_index_unit = {unit!r} is not one of: {', '.join(COST_INDEX_UNITS)}"
         )
+    rating = fixed_in.pop("rating", "mct")
+    if rating not in RATINGS:
+        raise SpecError(
+            f"{src}: fixed.rating = {rating!r} is not one of: {', '.join(sorted(RATINGS))}"
+        )
 
     # fixed inputs
     fixed = {}
@@ -483,6 +494,7 @@ def spec_from_dict(data: dict, source: str = "<spec>", base_dir=None) -> Spec:
         columns=columns,
         chunk_size=chunk_size,
         raw=data,
+        rating=rating,
     )
 
 

@@ -229,6 +229,7 @@ def solve_chunk(plan: Plan, chunk: Chunk) -> SolvedChunk:
         wing_area_ft2=axes["wing_area_ft2"],
         sweep_deg=axes["sweep_deg"],
         wave_drag=bool(axes["wave_drag"][0]),  # one drag model per chunk (see _chunks)
+        rating=spec.rating,
         **fixed,
     )
     gathered = _gathered_constants(spec, cond, position["altitude_ft"], position["sweep_deg"])

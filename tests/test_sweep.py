@@ -11,7 +11,7 @@ import polars as pl
 import pytest
 from test_sweep_support import REPO, SMALL_SPEC, part_files, read_table, run_cli, write_spec
 
-from mrc_core.cruise import POINT_FIELDS
+from mrc_core.cruise import POINT_FIELDS, cruise_points
 from pipelines import sweep as sweep_module
 from pipelines.cli import main as pipeline_main
 from pipelines.schemas import (
@@ -347,6 +347,31 @@ cost_index = [20]
     assert (row["fuel_lb"], row["reserve_fraction"], row["engines_operating"]) == (161000.0, 0.1, 2)
 
 
+def test_fixed_rating_sets_the_thrust_of_every_point(tmp_path):
+    """fixed.rating = "toga" gives `mrc point --rating toga`'s numbers; left out, it is MCT,
+    and the hash of a spec without the key is that of one with rating = "mct"."""
+    axes = "[axes]\naltitude_ft = [31000, 37000]\nweight_lb = [350000]\n"
+    toga = write_spec(tmp_path, axes + '[fixed]\nrating = "toga"\n', "toga.toml")
+    out = tmp_path / "toga"
+    run_sweep(toga, out, backend="numpy")
+    points = read_table(out).sort("point_id")
+    altitude_ft = points["altitude_ft"].to_numpy()
+    toga_points = cruise_points(altitude_ft=altitude_ft, weight_lb=350000.0, rating="toga")
+    mct_points = cruise_points(altitude_ft=altitude_ft, weight_lb=350000.0)
+    for point in ("mrc", "max_level"):
+        for field in ("mach", "thrust_available_lb", "thrust_margin_lb"):
+            column = points[f"{point}_{field}"].to_numpy()
+            np.testing.assert_allclose(column, toga_points[point][field], rtol=1e-9)
+    assert (points["max_level_mach"].to_numpy() > mct_points["max_level"]["mach"]).all()
+    thrust = points["mrc_thrust_available_lb"].to_numpy()
+    assert (thrust > mct_points["mrc"]["thrust_available_lb"]).all()
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["spec"]["resolved"]["rating"] == "toga"
+    mct = load_spec(write_spec(tmp_path, axes + '[fixed]\nrating = "mct"\n', "mct.toml"))
+    default = load_spec(write_spec(tmp_path, axes, "default.toml"))
+    assert mct.hash == default.hash != load_spec(toga).hash
+
+
 def test_bpr_axis_resolves_engines(tmp_path):
     spec = load_spec(write_spec(tmp_path, "[axes]\nbpr = [10.0, 4.9]\n"))
     assert spec.axes["engine"] == ("uhbpr", "hbpr")
@@ -383,6 +408,7 @@ BAD_SPECS = [
     ("[axes]\nsweep_deg = [35, 75]", ["axes.sweep_deg: sweep_deg = 75 deg is outside the valid"]),
     ("[axes]\nweight_lb = [100000]", ["axes.weight_lb: fuel_lb = 161", "burns the airplane's"]),
     ("[fixed]\nisa_dev_c = 80", ["fixed.isa_dev_c: isa_dev_c = 80 C is outside the valid range"]),
+    ("[fixed]\nrating = 'max'", ["fixed.rating = 'max' is not one of: mct, toga"]),
     (
         "[fixed]\nfuel_lb = 200000",
         ["fixed.fuel_lb: fuel_lb = 200,000 lb is outside the valid range (0, 161,000] lb"],
