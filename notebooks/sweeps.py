@@ -40,12 +40,11 @@ def browse(path, chosen: dict, x: str, y: str, value: str, axis: str, top: int =
     ds = views.open_dataset(path)
     frame = views.filter_frame(ds.points, axis_selection(ds, chosen))
     rows = frame.select(pl.len()).collect().item()
+    ranked = value if value and value.endswith("range_nm") else "mrc_range_nm"
     return {
         "dataset": ds,
         "rows": rows,
-        "best": views.best_designs(
-            frame, top, by=value if value.endswith("range_nm") else "mrc_range_nm"
-        ),
+        "best": views.best_designs(frame, top, by=ranked),  # None without that column
         "heatmap": views.heatmap_chart(frame, x, y, value),
         "variation": views.variation_chart(frame, axis),
         "drag": views.drag_breakdown_chart(frame, axis),
@@ -106,8 +105,8 @@ def _(ds):
     _numeric = [a for a in ds.axes() if a not in ("engine", "fuel_law", "wave_drag")]
     x_ui = mo.ui.dropdown(_numeric, value=_numeric[0], label="heat map x")
     y_ui = mo.ui.dropdown(_numeric, value=_numeric[min(1, len(_numeric) - 1)], label="heat map y")
-    _values = [c for c in VALUE_COLUMNS if c in ds.columns]
-    value_ui = mo.ui.dropdown(_values, value=_values[0], label="value")
+    _values = [c for c in VALUE_COLUMNS if c in ds.columns]  # the spec's `columns` kept these
+    value_ui = mo.ui.dropdown(_values, value=_values[0] if _values else None, label="value")
     axis_ui = mo.ui.dropdown(_numeric, value=_numeric[0], label="variation axis")
     mo.vstack(
         [
@@ -124,12 +123,16 @@ def _(axis_ui, dataset_path, filters, value_ui, x_ui, y_ui):
     shown = browse(
         dataset_path, filters.value, x_ui.value, y_ui.value, value_ui.value, axis_ui.value
     )
+    _charts = [shown[k] for k in ("heatmap", "variation", "drag") if shown[k] is not None]
+    _missing = mo.md("*(not in this dataset: the spec's `columns` left it out)*")
     mo.vstack(
         [
             mo.md(f"{shown['rows']:,} design points match the filter."),
-            mo.hstack([shown["heatmap"], shown["variation"], shown["drag"]], wrap=True),
+            mo.hstack(_charts, wrap=True) if _charts else _missing,
             mo.md("**Best designs** (largest range)"),
-            mo.ui.table(shown["best"], selection=None, page_size=10),
+            _missing
+            if shown["best"] is None
+            else mo.ui.table(shown["best"], selection=None, page_size=10),
             mo.md("**Summary and solver diagnostics**"),
             mo.ui.table(shown["summary"], selection=None),
         ]

@@ -1121,17 +1121,27 @@ def pinned_values(ds: SweepDataset, free: tuple[str, ...]) -> dict:
     return pinned
 
 
-def best_designs(frame: pl.LazyFrame, n: int = 10, by: str = "mrc_range_nm") -> pl.DataFrame:
-    """The n converged design points with the largest `by`."""
-    return (
-        frame.filter(pl.col("mrc_converged") & pl.col(by).is_not_nan())
-        .sort([by, "point_id"], descending=[True, False])
-        .head(n)
-        .collect()
-    )
+def has_columns(frame: pl.LazyFrame, *columns: str) -> bool:
+    """Whether the dataset has all these columns (a spec's `columns` may have left some out)."""
+    names = frame.collect_schema().names()
+    return all(c in names for c in columns)
+
+
+def best_designs(frame: pl.LazyFrame, n: int = 10, by: str = "mrc_range_nm") -> pl.DataFrame | None:
+    """The n converged design points with the largest `by` (converged MRC where the dataset has
+    `mrc_converged`); None where it has no `by` column."""
+    if not has_columns(frame, by):
+        return None
+    kept = pl.col(by).is_not_nan()
+    if has_columns(frame, "mrc_converged"):
+        kept = pl.col("mrc_converged") & kept
+    return frame.filter(kept).sort([by, "point_id"], descending=[True, False]).head(n).collect()
 
 
 def heatmap_chart(frame: pl.LazyFrame, x="altitude_ft", y="weight_lb", value="mrc_range_nm"):
+    """`value` (mean) over x × y; None where the dataset has no `value` column."""
+    if value is None or not has_columns(frame, x, y, value):
+        return None
     data = frame.group_by(x, y).agg(pl.col(value).mean()).collect()
     return (
         alt.Chart(data)
@@ -1147,10 +1157,21 @@ def heatmap_chart(frame: pl.LazyFrame, x="altitude_ft", y="weight_lb", value="mr
 
 
 def variation_chart(frame: pl.LazyFrame, axis: str):
-    """Paper-style variation plot (Figures 5, 7, 10, 11, 13): M_MRC and range against an axis."""
+    """Paper-style variation plot (Figures 5, 7, 10, 11, 13): M_MRC and range against an axis
+    (whichever of the two the dataset has; None where it has neither)."""
+    lines = [
+        (column, title, dash)
+        for column, title, dash in (
+            ("mrc_mach", "M_MRC", None),
+            ("mrc_range_nm", "MRC range nm", [4, 2]),
+        )
+        if has_columns(frame, column)
+    ]
+    if not lines or not has_columns(frame, axis):
+        return None
     data = (
         frame.group_by(axis, "wave_drag")
-        .agg(pl.col("mrc_mach").mean(), pl.col("mrc_range_nm").mean())
+        .agg(pl.col(column).mean() for column, _, _ in lines)
         .sort(axis)
         .collect()
         .with_columns(
@@ -1159,31 +1180,32 @@ def variation_chart(frame: pl.LazyFrame, axis: str):
             .otherwise(pl.lit("without wave drag"))
         )
     )
+    formats = {"mrc_mach": ".4f", "mrc_range_nm": ",.0f"}
     base = alt.Chart(data).encode(
         x=alt.X(f"{axis}:Q", title=axis, scale=alt.Scale(zero=False)),
         color=alt.Color("model:N", scale=MODEL_COLORS, title=None),
-        tooltip=[
-            f"{axis}:Q",
-            "model:N",
-            alt.Tooltip("mrc_mach:Q", format=".4f"),
-            alt.Tooltip("mrc_range_nm:Q", format=",.0f"),
-        ],
+        tooltip=[f"{axis}:Q", "model:N"]
+        + [alt.Tooltip(f"{column}:Q", format=formats[column]) for column, _, _ in lines],
     )
-    mach = base.mark_line(point=True).encode(
-        y=alt.Y("mrc_mach:Q", title="M_MRC", scale=alt.Scale(zero=False))
-    )
-    rng = base.mark_line(point=True, strokeDash=[4, 2]).encode(
-        y=alt.Y("mrc_range_nm:Q", title="MRC range nm", scale=alt.Scale(zero=False))
-    )
+    layers = [
+        base.mark_line(point=True, **({"strokeDash": dash} if dash else {})).encode(
+            y=alt.Y(f"{column}:Q", title=title, scale=alt.Scale(zero=False))
+        )
+        for column, title, dash in lines
+    ]
+    title = "M_MRC (solid) and range (dashed)" if len(lines) == 2 else lines[0][1]
     return (
-        alt.layer(mach, rng)
+        alt.layer(*layers)
         .resolve_scale(y="independent")
-        .properties(title=f"M_MRC (solid) and range (dashed) against {axis}", width=380, height=240)
+        .properties(title=f"{title} against {axis}", width=380, height=240)
     )
 
 
 def drag_breakdown_chart(frame: pl.LazyFrame, axis: str):
-    """Figures 9 and 12: MRC drag counts by component against an axis (with wave drag)."""
+    """Figures 9 and 12: MRC drag counts by component against an axis (with wave drag); None
+    where the dataset lacks the MRC drag breakdown."""
+    if not has_columns(frame, axis, *(f"mrc_cd_{c}" for c in ("parasitic", "induced", "wave"))):
+        return None
     data = (
         frame.filter(pl.col("wave_drag"))
         .group_by(axis)
@@ -1209,23 +1231,23 @@ def drag_breakdown_chart(frame: pl.LazyFrame, axis: str):
 
 
 def sweep_summary(frame: pl.LazyFrame) -> pl.DataFrame:
-    """Counts of design points and solver diagnostics per engine, fuel law and wave drag."""
-    keys = [k for k in ("engine", "fuel_law", "wave_drag") if k in frame.collect_schema().names()]
-    return (
-        frame.group_by(keys)
-        .agg(
-            pl.len().alias("points"),
-            (~pl.col("mrc_converged")).sum().alias("mrc_not_converged"),
-            (~pl.col("lrc_converged")).sum().alias("lrc_not_converged"),
-            (~pl.col("mrc_thrust_feasible") & pl.col("mrc_converged"))
-            .sum()
-            .alias("mrc_thrust_limited"),
-            pl.col("mrc_above_mmo").sum().alias("mrc_above_mmo"),
-            pl.col("mrc_range_nm").max().alias("max_mrc_range_nm"),
-        )
-        .sort(keys)
-        .collect()
-    )
+    """Counts of design points and solver diagnostics per engine, fuel law and wave drag (the
+    diagnostics whose columns the dataset has)."""
+    keys = [k for k in ("engine", "fuel_law", "wave_drag") if has_columns(frame, k)]
+    converged = has_columns(frame, "mrc_converged")
+    aggregates = [pl.len().alias("points")]
+    if converged:
+        aggregates.append((~pl.col("mrc_converged")).sum().alias("mrc_not_converged"))
+    if has_columns(frame, "lrc_converged"):
+        aggregates.append((~pl.col("lrc_converged")).sum().alias("lrc_not_converged"))
+    if converged and has_columns(frame, "mrc_thrust_feasible"):
+        limited = ~pl.col("mrc_thrust_feasible") & pl.col("mrc_converged")
+        aggregates.append(limited.sum().alias("mrc_thrust_limited"))
+    if has_columns(frame, "mrc_above_mmo"):
+        aggregates.append(pl.col("mrc_above_mmo").sum().alias("mrc_above_mmo"))
+    if has_columns(frame, "mrc_range_nm"):
+        aggregates.append(pl.col("mrc_range_nm").max().alias("max_mrc_range_nm"))
+    return frame.group_by(keys).agg(aggregates).sort(keys).collect()
 
 
 def _generic_columns(df: pl.DataFrame, skip=()):
@@ -1247,13 +1269,66 @@ def _labelled(df: pl.DataFrame, key="point_id") -> pl.DataFrame:
     return df.with_columns(pl.col(key).cast(pl.String).alias("point"))
 
 
+def _diagnostics(ds: SweepDataset, diag_rows: int) -> list[str]:
+    """The report's solver diagnostics: counts and the first rows of the design points with a
+    non-converged MRC, LRC or max-level point, and of those with a thrust-limited MRC (of
+    whichever flags the dataset has)."""
+    flags = [
+        f
+        for f in ("mrc_converged", "lrc_converged", "max_level_converged", "mrc_thrust_feasible")
+        if f in ds.columns
+    ]
+    converged = [f for f in flags if f.endswith("_converged")]
+    body = ["<h2>Solver diagnostics</h2>"]
+    if not converged:
+        return [*body, _left_out("No solver diagnostics", "the converged flags")]
+    bad = ds.points.filter(pl.any_horizontal(~pl.col(f) for f in converged))
+    limited = ds.points.filter(
+        pl.col("mrc_converged") & ~pl.col("mrc_thrust_feasible")
+        if {"mrc_converged", "mrc_thrust_feasible"} <= set(flags)
+        else pl.lit(False)
+    )
+    n_bad = bad.select(pl.len()).collect().item()
+    n_lim = limited.select(pl.len()).collect().item()
+    diag_cols = [c for c in (*AXES, "wave_drag") if c in ds.columns]
+    rating = ds.manifest.get("spec", {}).get("resolved", {}).get("rating", "mct").upper()
+    names = [_SOLVED_POINT[f] for f in converged]
+    which = names[0] if len(names) == 1 else ", ".join(names[:-1]) + " or " + names[-1]
+    body.append(
+        f"<p id='diag-counts' data-not-converged='{n_bad}' data-thrust-limited='{n_lim}'>"
+        f"{n_bad:,} design points have a non-converged {which} point "
+        "(no root with M ≤ 0.999; max level is often NaN without wave drag, where thrust exceeds "
+        f"drag up to that bound); {n_lim:,} have an MRC that {rating} cannot sustain.</p>"
+    )
+    for name, sub in (("not-converged", bad), ("thrust-limited", limited)):
+        rows = _labelled(sub.select("point_id", *diag_cols, *flags).head(diag_rows).collect())
+        if rows.height:
+            body.append(
+                html_table(
+                    rows,
+                    _generic_columns(rows, skip=("point", "point_id")),
+                    name,
+                    f"{name} (first {diag_rows})",
+                )
+            )
+    return body
+
+
+def _left_out(what: str, columns: str) -> str:
+    return f"<p class='note'>{what} (the spec's <code>columns</code> left out {columns}).</p>"
+
+
+_SOLVED_POINT = {"mrc_converged": "MRC", "lrc_converged": "LRC", "max_level_converged": "max-level"}
+
+
 def sweep_report_html(path: str | Path, top: int = 15, diag_rows: int = 50) -> str:
     """The HTML of `mrc report DIR`: inputs, summary, best designs, charts, diagnostics."""
     ds = open_dataset(path)
     frame = ds.points
     total = frame.select(pl.len()).collect().item()
     summary = sweep_summary(frame)
-    best = _labelled(best_designs(frame, top))
+    best = best_designs(frame, top)
+    best = None if best is None else _labelled(best)
     body = [
         "<h1>Cruise sweep report</h1>",
         f"<p class='note'>{html.escape(str(ds.path))}: {total:,} design points; schemas: "
@@ -1285,7 +1360,14 @@ def sweep_report_html(path: str | Path, top: int = 15, diag_rows: int = 50) -> s
             key="point",
         ),
         "<h2>Best designs (largest MRC range)</h2>",
-        html_table(best, BEST_COLUMNS, "best", f"Top {top} by MRC range"),
+        _left_out("No ranking", "mrc_range_nm")
+        if best is None
+        else html_table(
+            best,
+            tuple(c for c in BEST_COLUMNS if c[0] in best.columns),
+            "best",
+            f"Top {top} by MRC range",
+        ),
     ]
     charts = {}
     pinned = pinned_values(ds, ("altitude_ft", "weight_lb"))
@@ -1298,14 +1380,17 @@ def sweep_report_html(path: str | Path, top: int = 15, diag_rows: int = 50) -> s
             charts[f"variation_{axis}"] = variation_chart(sub, axis)
             if axis in ("weight_lb", "sweep_deg"):
                 charts[f"drag_{axis}"] = drag_breakdown_chart(sub, axis)
+    charts = {name: chart for name, chart in charts.items() if chart is not None}
     body += [
         "<h2>Charts</h2>",
         "<p class='note'>Heat map and variation plots hold the other axes at "
         + html.escape(", ".join(f"{k} = {v}" for k, v in pinned.items()))
         + " (the reference value where swept).</p>",
-        _charts_block(charts),
+        _charts_block(charts)
+        if charts
+        else _left_out("No charts", "the MRC Mach, range and drag breakdown"),
     ]
-    if ds.econ is not None and best.height:
+    if ds.econ is not None and best is not None and best.height:
         best_id = best["point_id"][0]
         econ = (
             ds.econ.filter(pl.col("point_id") == best_id)
@@ -1322,32 +1407,7 @@ def sweep_report_html(path: str | Path, top: int = 15, diag_rows: int = 50) -> s
                 econ, cols, "econ", f"ECON by cost index, design point {best_id}", key="point"
             ),
         ]
-    bad = frame.filter(
-        ~pl.col("mrc_converged") | ~pl.col("lrc_converged") | ~pl.col("max_level_converged")
-    )
-    limited = frame.filter(pl.col("mrc_converged") & ~pl.col("mrc_thrust_feasible"))
-    n_bad = bad.select(pl.len()).collect().item()
-    n_lim = limited.select(pl.len()).collect().item()
-    diag_cols = [c for c in (*AXES, "wave_drag") if c in ds.columns]
-    flags = ["mrc_converged", "lrc_converged", "max_level_converged", "mrc_thrust_feasible"]
-    body += [
-        "<h2>Solver diagnostics</h2>",
-        f"<p id='diag-counts' data-not-converged='{n_bad}' data-thrust-limited='{n_lim}'>"
-        f"{n_bad:,} design points have a non-converged MRC, LRC or max-level point "
-        "(no root with M ≤ 0.999; max level is often NaN without wave drag, where thrust exceeds "
-        f"drag up to that bound); {n_lim:,} have an MRC that MCT cannot sustain.</p>",
-    ]
-    for name, sub in (("not-converged", bad), ("thrust-limited", limited)):
-        rows = _labelled(sub.select("point_id", *diag_cols, *flags).head(diag_rows).collect())
-        if rows.height:
-            body.append(
-                html_table(
-                    rows,
-                    _generic_columns(rows, skip=("point", "point_id")),
-                    name,
-                    f"{name} (first {diag_rows})",
-                )
-            )
+    body += _diagnostics(ds, diag_rows)
     return _page("mrc sweep report", body)
 
 

@@ -139,6 +139,21 @@ def test_vega_chart_selection_value():
     assert chart._convert_value({"pick": {"point_id": ["lrc"]}}) == ["lrc"]
 
 
+def test_sweep_browser_on_a_column_subset(tmp_path):
+    """What a dataset without the range and drag columns lacks is None, not an error."""
+    from test_report import make_subset_sweep
+
+    folder = make_subset_sweep(tmp_path, ["mrc_mach", "lrc_mach"])
+    shown = sweeps.browse(folder, {}, "altitude_ft", "weight_lb", "mrc_mach", "sweep_deg")
+    assert shown["rows"] == 16
+    assert shown["best"] is None and shown["drag"] is None
+    assert shown["heatmap"].to_dict()["mark"]["type"] == "rect"
+    assert shown["variation"] is not None
+    assert shown["summary"]["points"].sum() == 16
+    nothing = sweeps.browse(folder, {}, "altitude_ft", "weight_lb", None, "sweep_deg")
+    assert nothing["heatmap"] is None
+
+
 def test_sweep_browser_logic(tmp_path):
     from test_report import make_sweep
 

@@ -109,6 +109,53 @@ def test_sweep_report_best_designs_equal_dataset(sweep_dir, tmp_path):
     assert set(econ) == {"CI 0.0", "CI 50.0", "CI 100.0"}
 
 
+def make_subset_sweep(folder: Path, columns: list[str]) -> Path:
+    """A 16-point dataset keeping only `columns` (written in-process)."""
+    from pipelines.sweep import run_sweep
+
+    spec = folder / "subset.toml"
+    spec.write_text(
+        f"columns = {json.dumps(columns)}\n[axes]\naltitude_ft = [31000, 35000]\n"
+        "weight_lb = [350000, 400000]\nsweep_deg = [30, 35]\nwave_drag = [true, false]\n"
+        "cost_index = [0, 50]\n"
+    )
+    out = folder / "subset"
+    run_sweep(spec, out, backend="numpy")
+    return out
+
+
+@pytest.mark.parametrize(
+    ("columns", "notes", "tables", "charts"),
+    [  # charts: the heat map needs the range; a variation plot per swept axis needs either
+        (["mrc_mach"], ["No ranking", "No solver diagnostics"], {"summary"}, 3),
+        (["econ_mach"], ["No ranking", "No charts", "No solver diagnostics"], {"summary"}, 0),
+        (
+            ["mrc_mach", "mrc_range_nm", "lrc_mach", "econ_mach"],
+            ["No solver diagnostics"],
+            {"summary", "best", "econ"},
+            4,
+        ),
+    ],
+)
+def test_sweep_report_of_a_column_subset(tmp_path, columns, notes, tables, charts):
+    """A dataset whose spec kept a few columns gets a report of what it has, saying what the
+    spec left out, not a traceback."""
+    out = make_subset_sweep(tmp_path, columns)
+    page_path = tmp_path / "subset.html"
+    done = mrc("report", out, "--out", page_path)
+    assert done.returncode == 0 and "Traceback" not in done.stderr, done.stderr
+    page = page_path.read_text()
+    for note in notes:
+        assert f"{note} (the spec's <code>columns</code> left out" in page
+    shown = {name for name in ("summary", "best", "econ") if f'id="{name}"' in page}
+    assert shown == tables
+    if "best" in tables:
+        data = pl.read_parquet(out / "points" / "**" / "*.parquet", hive_partitioning=True)
+        top = data.sort(["mrc_range_nm", "point_id"], descending=[True, False]).head(15)
+        assert [int(k) for k in cells(page, "best")] == top["point_id"].to_list()
+    assert page.count("<svg") == charts
+
+
 def test_open_dataset_validates_and_filters_lazily(sweep_dir):
     ds = report.open_dataset(sweep_dir)
     assert isinstance(ds.points, pl.LazyFrame)
