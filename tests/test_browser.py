@@ -1,5 +1,6 @@
 """Real-browser tests (headless Debian Chromium via playwright): the explorer and the report."""
 
+import contextlib
 import json
 import os
 import re
@@ -52,28 +53,17 @@ def browser():
         chromium.close()
 
 
-@pytest.fixture(scope="module")
-def explorer_url():
+@contextlib.contextmanager
+def marimo_app(notebook: str, *args):
+    """`marimo run NOTEBOOK -- ARGS` on a free local port while the block runs; yields its URL."""
     port = free_port()
+    command = [sys.executable, "-m", "marimo", "run", notebook, "--headless"]
+    command += ["--host", "127.0.0.1", "--port", str(port)]
+    if args:
+        command += ["--", *map(str, args)]
     proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "marimo",
-            "run",
-            "notebooks/explorer.py",
-            "--headless",
-            "--host",
-            "127.0.0.1",
-            "--port",
-            str(port),
-        ],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
+        command, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
     )
-    url = f"http://127.0.0.1:{port}/"
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline:
         with socket.socket() as sock:
@@ -83,12 +73,20 @@ def explorer_url():
     else:
         proc.kill()
         pytest.fail("marimo run did not start: " + (proc.stdout.read() if proc.stdout else ""))
-    yield url
-    proc.terminate()
     try:
-        proc.wait(timeout=10)
-    except subprocess.TimeoutExpired:
-        proc.kill()
+        yield f"http://127.0.0.1:{port}/"
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
+@pytest.fixture(scope="module")
+def explorer_url():
+    with marimo_app("notebooks/explorer.py") as url:
+        yield url
 
 
 def mrc_point(*args) -> dict:
@@ -252,3 +250,41 @@ def test_report_renders_offline(browser, tmp_path):
     SHOTS.mkdir(parents=True, exist_ok=True)
     page.screenshot(path=str(SHOTS / "report.png"), full_page=True)
     context.close()
+
+
+def wait_for_text(page, text: str, timeout_s: float = 90.0):
+    page.get_by_text(text, exact=False).first.wait_for(timeout=timeout_s * 1000)
+
+
+def drawn_charts(page) -> int:
+    """Charts on the page that drew (marimo renders an altair chart to a canvas: count those
+    larger than 50 px)."""
+    canvases = page.locator("canvas")
+    drawn = 0
+    for i in range(canvases.count()):
+        box = canvases.nth(i).bounding_box()
+        drawn += bool(box and box["width"] > 50 and box["height"] > 50)
+    return drawn
+
+
+@pytest.mark.parametrize("columns", [None, ["mrc_mach", "lrc_mach"]])
+def test_sweep_browser_app_shows_a_dataset(browser, tmp_path, columns):
+    """`marimo run notebooks/sweeps.py -- --dataset DIR` on a full dataset and on one whose
+    spec kept two columns: the rows matched, the charts it can draw, and what is missing."""
+    from test_report import make_subset_sweep, make_sweep
+
+    folder = make_sweep(tmp_path) if columns is None else make_subset_sweep(tmp_path, columns)
+    rows = 96 if columns is None else 16
+    with marimo_app("notebooks/sweeps.py", "--dataset", folder) as url:
+        context = browser.new_context(viewport={"width": 1500, "height": 1200})
+        page = context.new_page()
+        page.goto(url)
+        wait_for_text(page, f"{rows:,} design points match the filter.")
+        deadline = time.monotonic() + 60
+        expected = 3 if columns is None else 2  # heat map, variation (and drag breakdown)
+        while drawn_charts(page) < expected and time.monotonic() < deadline:
+            time.sleep(0.3)
+        assert drawn_charts(page) == expected
+        missing = page.get_by_text("not in this dataset", exact=False).count()
+        assert missing == (0 if columns is None else 1)  # the best designs need the range
+        context.close()
