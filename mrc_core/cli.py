@@ -11,6 +11,7 @@ import sys
 
 import numpy as np
 
+from . import __version__
 from .critical_mach import critical_mach_from_cp
 from .cruise import cruise_points
 
@@ -166,7 +167,10 @@ def run_critical_mach(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = Parser(prog="mrc", description="Cruise performance with transonic wave drag")
-    commands = parser.add_subparsers(dest="command", parser_class=Parser, required=True)
+    parser.add_argument("--version", action="version", version=f"mrc {__version__}")
+    commands = parser.add_subparsers(
+        dest="command", parser_class=Parser, required=True, metavar="COMMAND"
+    )
     point = commands.add_parser("point", help="MRC/LRC/ECON/M_MD/max-level for one condition")
     add_point_options(point)
     point.add_argument("--json", action="store_true", help="print one JSON object")
@@ -221,6 +225,9 @@ def dispatch(parser: argparse.ArgumentParser, argv=None) -> int:
     """Parse `argv` and run the chosen command: `error: <message>` on stderr and exit status 2
     for bad input (a ValueError), the compile notice first for commands that run a kernel
     (not with --quiet). Shared by `mrc` and `python -m pipelines.cli`."""
+    if not (sys.argv[1:] if argv is None else argv):  # a bare `mrc`: what it can do
+        print(parser.format_help(), file=sys.stderr, end="")
+        return 2
     try:
         args = parser.parse_args(argv)
         if args.command != "critical-mach" and not getattr(args, "quiet", False):

@@ -101,3 +101,17 @@ def test_no_compile_notice_when_the_kernels_are_cached(run_mrc):
     """The session fixture has compiled (or loaded) the kernels: a point prints no notice."""
     out = run_mrc("point", "--cost-index", "50", "--json")
     assert out.returncode == 0 and out.stderr == ""
+
+
+def test_version_and_bare_command(run_mrc):
+    from importlib import metadata
+
+    import mrc_core
+
+    version = run_mrc("--version", check=True)
+    assert metadata.version("mrc") == mrc_core.__version__  # pyproject.toml and the package
+    assert version.stdout.strip() == f"mrc {mrc_core.__version__}"
+    bare = run_mrc()
+    assert bare.returncode == 2 and bare.stdout == ""
+    for command in ("point", "critical-mach", "sweep", "summarize", "report"):
+        assert command in bare.stderr
