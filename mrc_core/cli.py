@@ -141,13 +141,34 @@ def run_point(args) -> int:
     else:
         print(describe(args, result))
         print(point_table(point))
-        unconverged = [POINT_LABELS[n] for n, f in point.items() if not f["converged"]]
-        if unconverged:
-            print(
-                "not converged (no root with M <= 0.999 in the model's range): "
-                + ", ".join(unconverged)
-            )
+        for note in unconverged_notes(point):
+            print(note)
     return 0
+
+
+def unconverged_notes(point: dict) -> list[str]:
+    """Why a point shows no numbers. No max level has two causes, told apart by the excess
+    thrust at M_MD, the low end of its bracket: thrust still exceeds the drag at M 0.999 (the
+    model's range), or it is below the drag already at M_MD (and at M 0.999): no level flight
+    at this altitude and weight with these engines and rating."""
+    names = [name for name, fields in point.items() if not fields["converged"]]
+    others = [POINT_LABELS[name] for name in names if name != "max_level"]
+    notes = []
+    if others:
+        notes.append(
+            "not converged (no root with M <= 0.999 in the model's range): " + ", ".join(others)
+        )
+    if "max_level" in names:
+        md = point["md"]
+        if md["converged"] and md["thrust_margin_lb"] < 0.0:
+            notes.append(
+                f"no max level: thrust is below the drag already at M_MD (margin "
+                f"{md['thrust_margin_lb']:,.0f} lb) and at M 0.999: no level flight at this "
+                "altitude and weight"
+            )
+        else:
+            notes.append("no max level: thrust exceeds the drag up to M 0.999, the model's range")
+    return notes
 
 
 def run_critical_mach(args) -> int:

@@ -1298,7 +1298,8 @@ def _diagnostics(ds: SweepDataset, diag_rows: int) -> list[str]:
         f"<p id='diag-counts' data-not-converged='{n_bad}' data-thrust-limited='{n_lim}'>"
         f"{n_bad:,} design points have a non-converged {which} point "
         "(no root with M ≤ 0.999; max level is often NaN without wave drag, where thrust exceeds "
-        f"drag up to that bound); {n_lim:,} have an MRC that {rating} cannot sustain.</p>"
+        "drag up to that bound, and above the ceiling, where thrust is below the drag already at "
+        f"M_MD); {n_lim:,} have an MRC that {rating} cannot sustain.</p>"
     )
     for name, sub in (("not-converged", bad), ("thrust-limited", limited)):
         rows = _labelled(sub.select("point_id", *diag_cols, *flags).head(diag_rows).collect())

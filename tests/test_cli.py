@@ -60,14 +60,30 @@ def test_unconverged_points_are_flagged_not_printed_as_numbers(run_mrc):
     lrc = json.loads(out.stdout)["lrc"]
     assert lrc["converged"] is False and lrc["mach"] is None
     table = run_mrc("point", "--fuel-law", "b", "--no-wave-drag", check=True).stdout
-    assert "not converged" in table and "LRC" in table.splitlines()[-1]
+    notes = [line for line in table.splitlines() if line.startswith("not converged")]
+    assert len(notes) == 1 and notes[0].endswith(": LRC")
 
 
 def test_one_engine_inoperative_reduces_max_level_mach(run_mrc):
-    aeo = json.loads(run_mrc("point", "--json", check=True).stdout)["max_level"]
-    oei = json.loads(run_mrc("point", "--engines-operating", "1", "--json", check=True).stdout)
-    assert oei["max_level"]["mach"] is None or oei["max_level"]["mach"] < aeo["mach"]
-    assert oei["mrc"]["thrust_margin_lb"] < aeo["thrust_margin_lb"]
+    low = ["--altitude-ft", "20000", "--weight-lb", "350000", "--json"]
+    aeo = json.loads(run_mrc("point", *low, check=True).stdout)
+    oei = json.loads(run_mrc("point", *low, "--engines-operating", "1", check=True).stdout)
+    assert oei["max_level"]["converged"] and aeo["max_level"]["converged"]
+    assert oei["max_level"]["mach"] < aeo["max_level"]["mach"]
+    assert oei["mrc"]["thrust_margin_lb"] < aeo["mrc"]["thrust_margin_lb"]
+
+
+def test_no_max_level_says_why(run_mrc):
+    """Above its one-engine ceiling the airplane has no max level because thrust is below the
+    drag at M_MD; without wave drag, because thrust still exceeds it at M 0.999."""
+    oei = run_mrc("point", "--engines-operating", "1", check=True).stdout
+    md = json.loads(run_mrc("point", "--engines-operating", "1", "--json", check=True).stdout)
+    assert md["md"]["thrust_margin_lb"] < 0 and md["max_level"]["converged"] is False
+    margin = f"{md['md']['thrust_margin_lb']:,.0f}"
+    assert f"no max level: thrust is below the drag already at M_MD (margin {margin} lb)" in oei
+    free = run_mrc("point", "--no-wave-drag", check=True).stdout
+    assert "no max level: thrust exceeds the drag up to M 0.999" in free
+    assert "no max level" not in run_mrc("point", check=True).stdout
 
 
 def test_toga_rating_raises_max_level_mach_and_max_level_is_feasible(run_mrc):
