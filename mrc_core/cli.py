@@ -13,7 +13,7 @@ import numpy as np
 
 from . import __version__
 from .critical_mach import critical_mach_from_cp
-from .cruise import cruise_points
+from .cruise import cruise_points, max_level_absent_cause
 
 TABLE_COLUMNS = (
     ("mach", "Mach", "{:.4f}"),
@@ -160,7 +160,7 @@ def unconverged_notes(point: dict) -> list[str]:
         )
     if "max_level" in names:
         md = point["md"]
-        if md["converged"] and md["thrust_margin_lb"] < 0.0:
+        if max_level_absent_cause(md) == "no level flight":
             notes.append(
                 f"no max level: thrust is below the drag already at M_MD (margin "
                 f"{md['thrust_margin_lb']:,.0f} lb) and at M 0.999: no level flight at this "

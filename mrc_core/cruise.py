@@ -551,6 +551,15 @@ class CruiseResult:
         }
 
 
+def max_level_absent_cause(md: dict) -> str:
+    """Why the max level has no root in [M_MD, M_HI], from the M_MD point (`md`, one point's
+    fields): "no level flight" where thrust is below the drag already at M_MD (and at M_HI:
+    above the ceiling of these engines at this rating), else "beyond M 0.999" (thrust still
+    exceeds the drag at the model's upper bound)."""
+    below = md["converged"] and md["thrust_margin_lb"] < 0.0
+    return "no level flight" if below else "beyond M 0.999"
+
+
 def _plain(value):
     value = np.asarray(value).item()
     if isinstance(value, float) and not np.isfinite(value):

@@ -27,7 +27,13 @@ import numpy as np
 import polars as pl
 
 from mrc_core import conditions, cruise_points, load_aircraft, mach_curve
-from mrc_core.cruise import build_model, evaluate_at_mach, resolve_backend, solve_speeds
+from mrc_core.cruise import (
+    build_model,
+    evaluate_at_mach,
+    max_level_absent_cause,
+    resolve_backend,
+    solve_speeds,
+)
 
 DEFAULT_INPUTS = {
     "aircraft": "reference",
@@ -269,6 +275,8 @@ def compute_view(inputs: dict, mach_grid=MACH_GRID) -> CruiseView:
         label = POINT_LABELS[point] + ("" if j is None else f" CI {user_ci[j]:g}")
         with_w, without = _row(point_fields, (0, col)), _row(point_fields, (1, col))
         current = without if now else with_w
+        if point == "max_level" and not current["converged"]:  # M_MD's row is the one before
+            current = current | {"absent": max_level_absent_cause(rows[-1])}
         rows.append(
             {"point_id": key_, "point": label, "cost_index": None if j is None else user_ci[j]}
             | current
@@ -394,7 +402,7 @@ def _flags(row: dict) -> str:
     if "converged" not in row:
         return ""
     if not row["converged"]:
-        return "not converged"
+        return row.get("absent") or "not converged"
     notes = []
     if row.get("thrust_feasible") is False and row.get("point_id") != "max_level":
         notes.append("thrust-limited")

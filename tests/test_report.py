@@ -175,6 +175,24 @@ def test_open_dataset_rejects_a_bad_schema(sweep_dir, tmp_path):
         report.open_dataset(bad)
 
 
+@pytest.mark.parametrize(
+    ("inputs", "status"),
+    [
+        ({"altitude_ft": 41000.0, "weight_lb": 500000.0}, "no level flight"),
+        ({"wave_drag": False}, "beyond M 0.999"),
+    ],
+)
+def test_view_says_why_there_is_no_max_level(inputs, status):
+    """The explorer's status for a missing max level: thrust below the drag already at M_MD
+    (above the ceiling), or thrust still above it at M 0.999."""
+    view = report.compute_view(inputs)
+    rows = {row["point_id"]: row for row in view.table.iter_rows(named=True)}
+    assert not rows["max_level"]["converged"]
+    assert (rows["md"]["thrust_margin_lb"] < 0) == (status == "no level flight")
+    _, body = report.table_rows(view.table, report.POINT_COLUMNS)
+    assert [r[-1] for r in body if r[0] == "max level"] == [status]
+
+
 def test_view_tables_and_formatting():
     view = report.compute_view({"weight_lb": 380000.0, "cost_index": "0, 80"})
     expected = cruise_points(weight_lb=380000.0, cost_index=80).point()
