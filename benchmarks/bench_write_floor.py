@@ -6,8 +6,8 @@
 Runs `bench_sweep`'s study in-process, as `mrc sweep` does (same allocator settings, same
 chunks, tables, pandera validation, parquet encode, temporary files and renames), with one
 change: every chunk's solve is replaced by the results of an earlier solve of a chunk of the
-same size, engine and drag model, computed before the clock starts. What is left is the cost of
-the output alone. Prints the points per second of that run and the core time it took per
+same size, engine, fuel law and drag model, computed before the clock starts. What is left is
+the cost of the output alone. Prints the points per second of that run and the core time it took per
 point (user and system, over both cores). At 1,000,000 points/s two cores have 2.0 core-µs per
 point for everything; where the output alone takes that, no solver can reach it on this
 machine. Ends with one JSON line {"points_per_s", "core_us_per_point", "user_s", "system_s",

@@ -43,7 +43,7 @@ from .units import (
     SPEED_UNITS_M_S,
     sar_si_to_nm_per_1000lb,
 )
-from .validation import check_choice, check_positive, check_range, format_number
+from .validation import check_choice, check_positive, check_range
 
 POINT_FIELDS = (
     "mach",
@@ -116,15 +116,12 @@ def check_fuel(fuel_lb, aircraft: Aircraft) -> np.ndarray:
     """The fuel on board, in (0, the airplane's fuel capacity] lb: more than its tanks hold is an
     error, not a longer range (a larger tank is a different airplane file)."""
     fuel_lb = check_positive("fuel_lb", fuel_lb, "lb")
-    capacity = aircraft.fuel_capacity_lb
-    over = fuel_lb > capacity
-    if over.any():
+    try:
+        return check_range("fuel_lb", fuel_lb, 0.0, aircraft.fuel_capacity_lb, "lb", low_open=True)
+    except ValueError as error:
         raise ValueError(
-            f"fuel_lb = {format_number(fuel_lb[over].flat[0])} lb is outside the valid range "
-            f"(0, {format_number(capacity)}] lb, the fuel capacity (fuel_capacity_lb) of "
-            f"aircraft {aircraft.name!r}"
-        )
-    return fuel_lb
+            f"{error}, the fuel capacity (fuel_capacity_lb) of aircraft {aircraft.name!r}"
+        ) from None
 
 
 def conditions(

@@ -1241,19 +1241,20 @@ def drag_breakdown_chart(frame: pl.LazyFrame, axis: str):
 def sweep_summary(frame: pl.LazyFrame) -> pl.DataFrame:
     """Counts of design points and solver diagnostics per engine, fuel law and wave drag (the
     diagnostics whose columns the dataset has)."""
-    keys = [k for k in ("engine", "fuel_law", "wave_drag") if has_columns(frame, k)]
-    converged = has_columns(frame, "mrc_converged")
+    names = set(frame.collect_schema().names())  # resolved once, not per aggregate
+    keys = [k for k in ("engine", "fuel_law", "wave_drag") if k in names]
+    converged = "mrc_converged" in names
     aggregates = [pl.len().alias("points")]
     if converged:
         aggregates.append((~pl.col("mrc_converged")).sum().alias("mrc_not_converged"))
-    if has_columns(frame, "lrc_converged"):
+    if "lrc_converged" in names:
         aggregates.append((~pl.col("lrc_converged")).sum().alias("lrc_not_converged"))
-    if converged and has_columns(frame, "mrc_thrust_feasible"):
+    if converged and "mrc_thrust_feasible" in names:
         limited = ~pl.col("mrc_thrust_feasible") & pl.col("mrc_converged")
         aggregates.append(limited.sum().alias("mrc_thrust_limited"))
-    if has_columns(frame, "mrc_above_mmo"):
+    if "mrc_above_mmo" in names:
         aggregates.append(pl.col("mrc_above_mmo").sum().alias("mrc_above_mmo"))
-    if has_columns(frame, "mrc_range_nm"):
+    if "mrc_range_nm" in names:
         aggregates.append(pl.col("mrc_range_nm").max().alias("max_mrc_range_nm"))
     return frame.group_by(keys).agg(aggregates).sort(keys).collect()
 
