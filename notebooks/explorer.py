@@ -36,8 +36,11 @@ with app.setup:
         "cost-index": str,
         "isa-dev-c": float,
         "reserve-fraction": float,
+        "engines-operating": int,
+        "rating": str,
         "json": str,
     }
+    RATING_OPTIONS = {"MCT": "mct", "TOGA": "toga"}
     # The controls' ranges (low, high, unit): a command-line value outside its control's range
     # is refused with a message, never clamped.
     CONTROL_RANGES = {
@@ -117,10 +120,17 @@ def cli_inputs(args: dict) -> dict:
             continue
         if kind is float and str(value).strip() == "":
             raise ValueError(f"--{key} needs a value (a negative one as --{key}=-5)")
+        if kind is str:
+            inputs[key.replace("-", "_")] = str(value).strip().lower()
+            continue
         try:
-            number = kind(value)
+            number = float(value)
         except (TypeError, ValueError):
             raise ValueError(f"--{key} = {value!r} is not a number") from None
+        if kind is int:
+            if not number.is_integer():
+                raise ValueError(f"--{key} = {value!r} is not a whole number")
+            number = int(number)
         if key in CONTROL_RANGES:
             low, high, unit = CONTROL_RANGES[key]
             if not low <= number <= high:
@@ -309,6 +319,20 @@ def _(aircraft_error, aircraft_file, aircraft_ui, airplane, start):
     )
     fuel_law_ui = mo.ui.dropdown(FUEL_LAW_OPTIONS, value=_law, label="Fuel law")
     wave_ui = mo.ui.switch(value=bool(start["wave_drag"]), label="Wave drag")
+    # Engines operating: every count from all of them down to one (engine out, OEI).
+    _count = max(engine.count for engine in airplane.engines.values())
+    _operating = {
+        (f"{n} of {_count} (all)" if n == _count else f"{n} of {_count} (engine out)"): n
+        for n in range(_count, 0, -1)
+    }
+    _asked = start["engines_operating"] or _count
+    engines_ui = mo.ui.dropdown(
+        _operating,
+        value=next((k for k, v in _operating.items() if v == _asked), None),
+        label="Engines operating",
+    )
+    _rating = {v: k for k, v in RATING_OPTIONS.items()}.get(start["rating"], "MCT")
+    rating_ui = mo.ui.dropdown(RATING_OPTIONS, value=_rating, label="Max-level rating")
     ci_ui = mo.ui.text(value=", ".join(f"{c:g}" for c in start["cost_index"]), label="Cost indices")
     isa_ui = mo.ui.number(
         *_ranges["isa-dev-c"], step=1, value=start["isa_dev_c"], label="ISA deviation (°C)"
@@ -325,6 +349,7 @@ def _(aircraft_error, aircraft_file, aircraft_ui, airplane, start):
         mo.vstack(
             [
                 mo.hstack([aircraft_ui, aircraft_file, engine_ui, fuel_law_ui, wave_ui], wrap=True),
+                mo.hstack([engines_ui, rating_ui], wrap=True),
                 mo.hstack([altitude_ui, weight_ui, area_ui, isa_ui, reserve_ui], wrap=True),
                 mo.hstack([sweep_ui, korn_ui, tc_ui, ci_ui], wrap=True),
                 mo.callout(aircraft_error, kind="danger") if aircraft_error else mo.md(""),
@@ -336,9 +361,11 @@ def _(aircraft_error, aircraft_file, aircraft_ui, airplane, start):
         area_ui,
         ci_ui,
         engine_ui,
+        engines_ui,
         fuel_law_ui,
         isa_ui,
         korn_ui,
+        rating_ui,
         reserve_ui,
         sweep_ui,
         tc_ui,
@@ -354,9 +381,11 @@ def _(
     area_ui,
     ci_ui,
     engine_ui,
+    engines_ui,
     fuel_law_ui,
     isa_ui,
     korn_ui,
+    rating_ui,
     reserve_ui,
     sweep_ui,
     tc_ui,
@@ -382,6 +411,8 @@ def _(
         "cost_index": ci_ui.value,
         "isa_dev_c": isa_ui.value,
         "reserve_fraction": reserve_ui.value,
+        "engines_operating": engines_ui.value,
+        "rating": rating_ui.value,
     }
     try:
         for _name, _value in _inputs.items():

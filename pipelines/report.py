@@ -49,6 +49,8 @@ DEFAULT_INPUTS = {
     "isa_dev_c": 0.0,
     "fuel_lb": None,
     "reserve_fraction": 0.10,
+    "engines_operating": None,  # all the airplane's engines
+    "rating": "mct",  # the thrust rating of the max level-flight Mach
     "cost_index": (0.0, 50.0, 100.0),
 }
 MACH_GRID = np.linspace(0.5, 0.95, 200)
@@ -344,7 +346,9 @@ def compute_view(inputs: dict, mach_grid=MACH_GRID) -> CruiseView:
 
     cond = result.conditions
     description = (
-        f"{aircraft.name} / {cond.engine.name.upper()} ×{cond.engines_operating}, "
+        f"{aircraft.name} / {cond.engine.name.upper()} ×{cond.engines_operating}"
+        f"{'' if cond.engines_operating == cond.engine.count else ' (engine out)'} "
+        f"{kwargs['rating'].upper()}, "
         f"FL{kwargs['altitude_ft'] / 100:.0f} ({kwargs['altitude_ft']:,.0f} ft) "
         f"ISA{kwargs['isa_dev_c']:+g} °C, W = {kwargs['weight_lb']:,.0f} lb, "
         f"fuel law ({kwargs['fuel_law']}), {'with' if wave_now else 'without'} wave drag, "

@@ -12,7 +12,7 @@ def run_report(args) -> int:
         from mrc_core.cli import point_inputs
 
         inputs = point_inputs(args)
-        for key in ("mach", "cost_index_unit", "engines_operating"):
+        for key in ("mach", "cost_index_unit"):
             inputs.pop(key, None)
         if args.cost_indices is not None:
             inputs["cost_index"] = report.parse_cost_indices(args.cost_indices)

@@ -164,6 +164,13 @@ def test_explorer_follows_weight_and_fuel_law(browser, explorer_url):
     median = statistics.median(times)
     print(f"status-line update times, ms: {times}; median {median:.1f}, max {max(times):.1f}")
     assert median < 100.0, f"median update {median:.1f} ms (all: {times})"
+
+    # One engine out: at FL330 it cannot hold level flight, which the max-level row says.
+    engines = page.locator("select", has=page.locator("option", has_text="(engine out)"))
+    engines.select_option(label="1 of 2 (engine out)")
+    page.get_by_text("×1 (engine out) MCT").first.wait_for(timeout=30_000)
+    max_level = page.locator('table#points tr[data-point="max_level"]')
+    assert "no level flight" in max_level.inner_text()
     page.close()
 
 

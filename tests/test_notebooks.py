@@ -47,6 +47,10 @@ def test_cli_inputs_parse_and_reject():
         explorer.cli_inputs({"sweep-deg": "nan"})
     with pytest.raises(ValueError, match="--weight-lb needs a value"):
         explorer.cli_inputs({"weight-lb": ""})
+    engine_out = explorer.cli_inputs({"engines-operating": 1, "rating": "TOGA"})
+    assert engine_out["engines_operating"] == 1 and engine_out["rating"] == "toga"
+    with pytest.raises(ValueError, match="--engines-operating = 1.5 is not a whole number"):
+        explorer.cli_inputs({"engines-operating": 1.5})
 
 
 def test_status_line_reports_budget():

@@ -77,6 +77,22 @@ def test_point_report_tables_match_cruise_points(tmp_path):
     assert "<script" not in page and "http://" not in page.replace("http://www.w3.org", "")
 
 
+def test_point_report_takes_engines_operating_and_rating(tmp_path):
+    """`--engines-operating` and `--rating` reach the report (the first was once dropped)."""
+    out = tmp_path / "oei.html"
+    args = ("--altitude-ft", 20000, "--engines-operating", 1, "--rating", "toga")
+    done = mrc("report", "--point", *args, "--out", out)
+    assert done.returncode == 0, done.stderr
+    page = out.read_text()
+    expected = cruise_points(altitude_ft=20000, engines_operating=1, rating="toga").point()
+    all_engines = cruise_points(altitude_ft=20000).point()
+    assert expected["max_level"]["converged"]
+    shown = float(cells(page, "points")["max_level"]["mach"])
+    assert shown == pytest.approx(expected["max_level"]["mach"], rel=1e-12)
+    assert shown != pytest.approx(all_engines["max_level"]["mach"], rel=1e-3)
+    assert "×1 (engine out) TOGA" in page
+
+
 def test_point_report_bad_input_is_one_error_line(tmp_path):
     done = mrc("report", "--point", "--weight-lb", -3, "--out", tmp_path / "x.html")
     assert done.returncode == 2
@@ -191,6 +207,32 @@ def test_view_says_why_there_is_no_max_level(inputs, status):
     assert (rows["md"]["thrust_margin_lb"] < 0) == (status == "no level flight")
     _, body = report.table_rows(view.table, report.POINT_COLUMNS)
     assert [r[-1] for r in body if r[0] == "max level"] == [status]
+
+
+def test_view_engine_out_and_rating():
+    """The explorer's engines-operating and rating controls: one engine's MCT gives a slower
+    max level than two engines', TOGA a faster one than MCT; MRC does not depend on either."""
+    at = {"altitude_ft": 20000.0}
+    rows = {
+        (n, rating): report.compute_view(at | {"engines_operating": n, "rating": rating})
+        .table.filter(pl.col("point_id").is_in(["mrc", "max_level"]))
+        .rows_by_key("point_id", named=True)
+        for n, rating in ((2, "mct"), (1, "mct"), (1, "toga"))
+    }
+    max_level = {k: v["max_level"][0] for k, v in rows.items()}
+    assert all(point["converged"] for point in max_level.values())
+    assert max_level[1, "mct"]["mach"] < max_level[1, "toga"]["mach"] < max_level[2, "mct"]["mach"]
+    expected = cruise_points(altitude_ft=20000.0, engines_operating=1).point()["max_level"]
+    assert max_level[1, "mct"]["mach"] == pytest.approx(expected["mach"], rel=1e-12)
+    assert len({v["mrc"][0]["mach"] for v in rows.values()}) == 1
+    margin = {k: v["mrc"][0]["thrust_margin_lb"] for k, v in rows.items()}
+    assert margin[1, "mct"] < margin[2, "mct"]
+    view = report.compute_view(at | {"engines_operating": 1})
+    assert "×1 (engine out) MCT" in view.description
+    with pytest.raises(ValueError, match=r"engines_operating = 3 is outside .*\[1, 2\]"):
+        report.compute_view({"engines_operating": 3})
+    with pytest.raises(ValueError, match="rating = 'max'"):
+        report.compute_view({"rating": "max"})
 
 
 def test_view_tables_and_formatting():
