@@ -277,8 +277,9 @@ def compute_view(inputs: dict, mach_grid=MACH_GRID) -> CruiseView:
         label = POINT_LABELS[point] + ("" if j is None else f" CI {user_ci[j]:g}")
         with_w, without = _row(point_fields, (0, col)), _row(point_fields, (1, col))
         current = without if now else with_w
-        if point == "max_level" and not current["converged"]:  # M_MD's row is the one before
-            current = current | {"absent": max_level_absent_cause(rows[-1])}
+        if point == "max_level" and not current["converged"]:
+            md = _row(result.points["md"], (now, 0))
+            current = current | {"absent": max_level_absent_cause(md)}
         rows.append(
             {"point_id": key_, "point": label, "cost_index": None if j is None else user_ci[j]}
             | current
