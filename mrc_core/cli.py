@@ -7,6 +7,7 @@ range; no traceback reaches the user.
 import argparse
 import gc
 import json
+import re
 import sys
 
 import numpy as np
@@ -43,6 +44,11 @@ class ArgumentError(ValueError):
 
 
 class Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # argparse takes "-1e-9" for an option (its pattern has no exponent); accept it as a value
+        self._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)(e[-+]?\d+)?$", re.I)
+
     def error(self, message):
         raise ArgumentError(message)
 
@@ -57,16 +63,20 @@ def add_point_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--sweep-deg", type=float, default=None)
     parser.add_argument("--korn-technology-factor", type=float, default=None, help="κ_A, eq 12")
     parser.add_argument("--thickness-ratio", type=float, default=None, help="t/c, eq 12")
-    parser.add_argument("--fuel-law", default="d", help="a, b, c or d (eq 25)")
+    parser.add_argument("--fuel-law", default="d", type=str.lower, help="a, b, c or d (eq 25)")
     parser.add_argument("--no-wave-drag", action="store_true", help="drop Lock wave drag")
     parser.add_argument("--cost-index", type=float, default=None, help="Boeing CI, 0-999")
-    parser.add_argument("--cost-index-unit", default="boeing", help="boeing or airbus")
+    parser.add_argument(
+        "--cost-index-unit", type=str.lower, default=None, help="boeing (default) or airbus"
+    )
     parser.add_argument("--mach", type=float, default=None, help="also evaluate this Mach")
     parser.add_argument("--isa-dev-c", type=float, default=0.0)
     parser.add_argument("--fuel-lb", type=float, default=None)
     parser.add_argument("--reserve-fraction", type=float, default=0.10)
     parser.add_argument("--engines-operating", type=int, default=None, help="AEO by default")
-    parser.add_argument("--rating", default="mct", help="thrust rating for max level: mct, toga")
+    parser.add_argument(
+        "--rating", default="mct", type=str.lower, help="thrust rating for max level: mct, toga"
+    )
 
 
 def point_inputs(args) -> dict:
@@ -83,7 +93,7 @@ def point_inputs(args) -> dict:
         "fuel_law": args.fuel_law,
         "wave_drag": not args.no_wave_drag,
         "cost_index": args.cost_index,
-        "cost_index_unit": args.cost_index_unit,
+        "cost_index_unit": args.cost_index_unit or "boeing",
         "mach": args.mach,
         "isa_dev_c": args.isa_dev_c,
         "fuel_lb": args.fuel_lb,
@@ -103,13 +113,16 @@ def format_value(value, pattern: str) -> str:
 
 def point_table(point: dict) -> str:
     """A fixed-width table of the operating points of one condition."""
-    header = ["point"] + [label for _, label, _ in TABLE_COLUMNS] + ["feasible", "conv", "iter"]
+    header = ["point"] + [label for _, label, _ in TABLE_COLUMNS]
+    header += ["feasible", "> M_MO", "conv", "iter"]
     rows = [header]
     for name, fields in point.items():
         row = [POINT_LABELS[name]]
         row += [format_value(fields[key], pattern) for key, _, pattern in TABLE_COLUMNS]
         feasible = fields["thrust_feasible"] and fields["converged"]
-        row += ["yes" if feasible else "NO", "yes" if fields["converged"] else "NO"]
+        above = fields["above_mmo"] and fields["converged"]
+        row += ["yes" if feasible else "NO", "YES" if above else "no"]
+        row.append("yes" if fields["converged"] else "NO")
         row.append(str(fields["iterations"]))
         rows.append(row)
     widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
@@ -126,7 +139,7 @@ def describe(args, result) -> str:
         f"{args.altitude_ft:,.0f} ft ISA{args.isa_dev_c:+g} C, {args.weight_lb:,.0f} lb, "
         f"fuel law ({args.fuel_law}), {wave} wave drag"
         + (
-            f", CI {args.cost_index:g} ({args.cost_index_unit})"
+            f", CI {args.cost_index:g} ({args.cost_index_unit or 'boeing'})"
             if args.cost_index is not None
             else ""
         )
@@ -134,6 +147,10 @@ def describe(args, result) -> str:
 
 
 def run_point(args) -> int:
+    if args.pretty and not args.json:
+        raise ArgumentError("--pretty indents the JSON: give --json too")
+    if args.cost_index_unit is not None and args.cost_index is None:
+        raise ArgumentError(f"--cost-index-unit {args.cost_index_unit} needs --cost-index")
     result = cruise_points(**point_inputs(args))
     point = result.point()
     if args.json:
@@ -147,10 +164,10 @@ def run_point(args) -> int:
 
 
 def unconverged_notes(point: dict) -> list[str]:
-    """Why a point shows no numbers. No max level has two causes, told apart by the excess
-    thrust at M_MD, the low end of its bracket: thrust still exceeds the drag at M 0.999 (the
-    model's range), or it is below the drag already at M_MD (and at M 0.999): no level flight
-    at this altitude and weight with these engines and rating."""
+    """Why a point shows no numbers. No max level has three causes (`max_level_absent_cause`):
+    M_MD itself has no root; thrust is below the drag at every Mach (the max level is searched
+    below M_MD too): no level flight at this altitude and weight with these engines and rating;
+    or thrust still exceeds the drag at M 0.999 (the model's range)."""
     names = [name for name, fields in point.items() if not fields["converged"]]
     others = [POINT_LABELS[name] for name in names if name != "max_level"]
     notes = []
@@ -160,11 +177,16 @@ def unconverged_notes(point: dict) -> list[str]:
         )
     if "max_level" in names:
         md = point["md"]
-        if max_level_absent_cause(md) == "no level flight":
+        cause = max_level_absent_cause(md)
+        if cause == "no M_MD":
             notes.append(
-                f"no max level: thrust is below the drag already at M_MD (margin "
-                f"{md['thrust_margin_lb']:,.0f} lb) and at M 0.999: no level flight at this "
-                "altitude and weight"
+                "no max level: M_MD has no root in the model's range (M <= 0.999), so the max "
+                "level is not searched"
+            )
+        elif cause == "no level flight":
+            notes.append(
+                f"no max level: thrust is below the drag at every Mach (margin at M_MD "
+                f"{md['thrust_margin_lb']:,.0f} lb): no level flight at this altitude and weight"
             )
         else:
             notes.append("no max level: thrust exceeds the drag up to M 0.999, the model's range")

@@ -22,11 +22,12 @@ import numpy as np
 from . import drag, fuel, thrust
 from .aircraft import Aircraft, Engine, load_aircraft
 from .atmosphere import GAMMA, Atmosphere, isa
-from .objective import Params
+from .objective import Params, excess_thrust_residual
 from .range_equation import breguet_range_m, specific_air_range_m_per_n
 from .solver import (
     LRC_SAR_FRACTION,
     Root,
+    newton_bracketed,
     solve_econ,
     solve_lrc,
     solve_max_level,
@@ -43,7 +44,7 @@ from .units import (
     SPEED_UNITS_M_S,
     sar_si_to_nm_per_1000lb,
 )
-from .validation import check_choice, check_positive, check_range
+from .validation import check_choice, check_positive, check_range, format_number
 
 POINT_FIELDS = (
     "mach",
@@ -124,6 +125,22 @@ def check_fuel(fuel_lb, aircraft: Aircraft) -> np.ndarray:
         ) from None
 
 
+def _weight_below_fuel(final_weight, weight, fuel_weight, reserve, fuel_lb) -> str:
+    """The message for a weight at or below the usable fuel (the Breguet end weight ≤ 0)."""
+    first = np.argwhere(final_weight <= 0.0)[0]
+    w, f, r = (
+        np.broadcast_to(v, final_weight.shape)[tuple(first)] for v in (weight, fuel_weight, reserve)
+    )
+    fuel = f"fuel_lb = {format_number(f)} lb" + (
+        " (the tanks' capacity)" if fuel_lb is None else ""
+    )
+    return (
+        f"weight_lb = {format_number(w)} lb is outside the valid range for {fuel} and "
+        f"reserve_fraction = {format_number(r)}: it must exceed the usable fuel "
+        f"(1 - reserve_fraction)·fuel_lb = {format_number((1.0 - r) * f)} lb"
+    )
+
+
 def conditions(
     aircraft: Aircraft | str = "reference",
     engine: Engine | str | None = None,
@@ -189,11 +206,7 @@ def conditions(
     check_range("tsfc_ref_factor", tsfc_ref_factor, 0.1, 5.0)
     final_weight = weight - (1.0 - reserve) * fuel_weight
     if np.any(final_weight <= 0.0):
-        bad = np.broadcast_to(fuel_weight, final_weight.shape)[final_weight <= 0.0].flat[0]
-        raise ValueError(
-            f"fuel_lb = {bad:g} lb burns the airplane's whole weight: the usable fuel "
-            f"(1 - reserve_fraction)·fuel_lb must be less than weight_lb"
-        )
+        raise ValueError(_weight_below_fuel(final_weight, weight, fuel_weight, reserve, fuel_lb))
     arrays = np.broadcast_arrays(
         altitude, weight, area, sweep, tech, tc, wave, isa_dev, final_weight, np.empty(shape)
     )[:-1]
@@ -517,12 +530,67 @@ def solve_envelope(model: Model, backend: str = "auto") -> dict[str, Root]:
     if resolve_backend(backend) == "numba":
         from .envelope_kernel import solve_min_drag_max_level
 
-        return solve_min_drag_max_level(model.params, wave, thrust_terms)
-    min_drag = solve_min_drag(model.params, wave)
-    return {
-        "md": min_drag,
-        "max_level": solve_max_level(model.params, wave, thrust_terms, min_drag),
-    }
+        roots = solve_min_drag_max_level(model.params, wave, thrust_terms)
+    else:
+        min_drag = solve_min_drag(model.params, wave)
+        roots = {
+            "md": min_drag,
+            "max_level": solve_max_level(model.params, wave, thrust_terms, min_drag),
+        }
+    roots["max_level"] = _max_level_behind_md(model.params, wave, thrust_terms, roots)
+    return roots
+
+
+BEHIND_MD_GRID = np.linspace(0.3, 1.0, 36)  # the scan below M_MD, as fractions of M_MD
+
+
+def _max_level_behind_md(p: Params, wave, thrust_terms, roots: dict[str, Root]) -> Root:
+    """The max level where thrust is below the drag at M_MD but not at some lower Mach.
+
+    The thrust of eq 24 falls with speed, so the greatest excess thrust lies below M_MD; near a
+    ceiling (one engine out, say) level flight may then exist only below M_MD, where the
+    [M_MD, M_HI] bracket of `solve_max_level` cannot see it. For those points: scan
+    BEHIND_MD_GRID·M_MD for the greatest excess thrust, refine its peak by bisection on the
+    slope, and where the peak is positive solve τ − R = 0 between the peak and M_MD — the
+    fastest level-flight Mach. Where the peak is not positive there is no level flight at all.
+    """
+    md, level = roots["md"], roots["max_level"]
+    margin_md, _ = excess_thrust_residual(
+        np.where(md.converged, md.mach, 0.5), p, wave, thrust_terms
+    )
+    behind = md.converged & ~level.converged & (margin_md < 0.0)
+    if not behind.any():
+        return level
+    shape = behind.shape
+    sub = Params(*(_points(v, shape, behind) for v in p))
+    sub_wave = _points(wave, shape, behind)
+    sub_thrust = tuple(_points(v, shape, behind) for v in thrust_terms)
+    mach_md = md.mach[behind]
+    grid = BEHIND_MD_GRID[:, None] * mach_md
+    excess, _ = excess_thrust_residual(grid, sub, sub_wave, sub_thrust)
+    best = np.argmax(excess, axis=0)
+    columns = np.arange(mach_md.size)
+    lo = grid[np.maximum(best - 1, 0), columns]
+    hi = grid[np.minimum(best + 1, grid.shape[0] - 1), columns]
+    for _ in range(60):  # bisection on the slope of the excess thrust: its peak
+        mid = 0.5 * (lo + hi)
+        _, slope = excess_thrust_residual(mid, sub, sub_wave, sub_thrust)
+        lo, hi = np.where(slope > 0.0, mid, lo), np.where(slope > 0.0, hi, mid)
+    peak = 0.5 * (lo + hi)
+    peak_excess, _ = excess_thrust_residual(peak, sub, sub_wave, sub_thrust)
+    found = newton_bracketed(
+        excess_thrust_residual, sub, sub_wave, sub_thrust, peak, mach_md, mach_md, peak_excess > 0.0
+    )
+    mach, converged, iterations = level.mach.copy(), level.converged.copy(), level.iterations.copy()
+    mach[behind], converged[behind] = found.mach, found.converged
+    iterations[behind] += found.iterations
+    return Root(mach, converged, iterations)
+
+
+def _points(value, shape, mask):
+    """`value` at the points of `mask` (a scalar stays a scalar)."""
+    array = np.asarray(value)
+    return value if array.ndim == 0 else np.broadcast_to(array, shape)[mask]
 
 
 @dataclass(frozen=True)
@@ -549,12 +617,14 @@ class CruiseResult:
 
 
 def max_level_absent_cause(md: dict) -> str:
-    """Why the max level has no root in [M_MD, M_HI], from the M_MD point (`md`, one point's
-    fields): "no level flight" where thrust is below the drag already at M_MD (and at M_HI:
-    above the ceiling of these engines at this rating), else "beyond M 0.999" (thrust still
-    exceeds the drag at the model's upper bound)."""
-    below = md["converged"] and md["thrust_margin_lb"] < 0.0
-    return "no level flight" if below else "beyond M 0.999"
+    """Why there is no max level, from the M_MD point (`md`, one point's fields): "no M_MD"
+    where M_MD itself has no root in the model's range; "no level flight" where thrust is below
+    the drag at M_MD and at every Mach (above the ceiling of these engines at this rating: the
+    max level is also searched below M_MD); else "beyond M 0.999" (thrust still exceeds the
+    drag at the model's upper bound)."""
+    if not md["converged"]:
+        return "no M_MD"
+    return "no level flight" if md["thrust_margin_lb"] < 0.0 else "beyond M 0.999"
 
 
 def _plain(value):
@@ -603,11 +673,26 @@ def cruise_points(
         for name, root in solve_envelope(model, backend).items():
             result[name] = evaluate_at_mach(model, root.mach, root, backend=backend)
     if at is not None:
-        result["at_mach"] = evaluate_at_mach(model, at, backend=backend)
+        result["at_mach"] = _within_korn_range(evaluate_at_mach(model, at, backend=backend))
     order = [
         p for p in OPERATING_POINTS if p in result and (p in points or p in ("econ", "at_mach"))
     ]
     return CruiseResult({p: result[p] for p in order}, cond)
+
+
+def _within_korn_range(fields: dict) -> dict:
+    """The fields at a requested Mach, or ValueError where that Mach is so slow that C_L puts
+    the Korn drag-divergence Mach (eq 12) at or below 0: the drag model has no meaning there."""
+    bad = np.asarray(fields["mach_dd"]) <= 0.0
+    if bad.any():
+        first = tuple(np.argwhere(bad)[0])
+        mach, cl = (np.asarray(fields[name])[first] for name in ("mach", "cl"))
+        raise ValueError(
+            f"mach = {format_number(mach)} is below the drag model's range at this weight, "
+            f"altitude and wing area: C_L = {cl:.4g} puts the Korn M_DD (eq 12) at "
+            f"{np.asarray(fields['mach_dd'])[first]:.4g}, which must be > 0"
+        )
+    return fields
 
 
 def mach_curve(aircraft: Aircraft | str = "reference", engine=None, *, mach, **inputs):

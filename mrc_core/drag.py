@@ -57,9 +57,11 @@ def critical_mach_from_mdd(mach_dd, lock_m, lock_z, drag_rise_slope=0.1):
 
 
 def lock_wave_drag(mach, mach_cr, cl, lock_m, lock_z, lift_factor_f):
-    """C_Dw = z·[M − M_CR(C_L) + f·√C_L]^m where the bracket is positive, else 0 (eqs 10, 16)."""
+    """C_Dw = z·[M − M_CR(C_L) + f·√C_L]^m where the bracket is positive, else 0 (eqs 10, 16);
+    NaN where the bracket is (no Mach: a point that did not converge)."""
     bracket = np.asarray(mach) - mach_cr + lift_factor_f * np.sqrt(cl)
-    return lock_z * np.where(bracket > 0.0, _power(np.maximum(bracket, 0.0), lock_m), 0.0)
+    none = np.where(np.isnan(bracket), np.nan, 0.0)
+    return lock_z * np.where(bracket > 0.0, _power(np.maximum(bracket, 0.0), lock_m), none)
 
 
 def _power(x, exponent):
@@ -128,7 +130,7 @@ def drag_breakdown(
     mach_dd = korn_mach_dd(cl, sweep_rad, technology_factor, thickness_ratio, korn_slope, korn)
     mach_cr = critical_mach_from_mdd(mach_dd, lock_m, lock_z, drag_rise_slope)
     wave = lock_wave_drag(mach, mach_cr, cl, lock_m, lock_z, lift_factor_f)
-    wave = np.where(wave_drag, wave, 0.0)
+    wave = np.where(wave_drag, wave, 0.0 * wave)  # 0, or NaN with no Mach
     return DragBreakdown(
         cl=cl,
         mach_dd=mach_dd,

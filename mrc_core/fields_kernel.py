@@ -80,7 +80,8 @@ def _fields(m, c, phi, power, per, scalars, prandtl_glauert, integer_m, f, j):
     dynamic, cl, mach_dd, mach_cr, bracket = _drag_terms(m, c, per, scalars)
     factor = 1.0 / math.sqrt(1.0 - m * m) if prandtl_glauert else 1.0
     wave_on = (bracket > 0.0) & (wave[c] > 0.0)
-    cd_wave = lock_z * (_lock_power(bracket, lock_m) if integer_m else power) if wave_on else 0.0
+    lock_power = _lock_power(bracket, lock_m) if integer_m else power
+    cd_wave = lock_z * lock_power if wave_on else 0.0 * cl  # 0, or NaN with no Mach
     cd_parasitic = factor * cd0 + 0.0 * cl
     cd_induced = factor * (k_camber * cl + k_induced * (cl * cl))
     cd = cd_parasitic + cd_induced + cd_wave  # eq 9

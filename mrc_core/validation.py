@@ -8,10 +8,13 @@ def _first_bad(values: np.ndarray, bad: np.ndarray):
 
 
 def format_number(value: float) -> str:
-    """Readable bound: 2,000,000 rather than 2e+06, 0.999 as is."""
+    """Readable value: 2,000,000 rather than 2e+06, 0.999 as is, and enough digits that a value
+    just outside a bound never reads as the bound (161,000.5, not 161000)."""
     if np.isfinite(value) and abs(value) >= 1e3 and float(value).is_integer():
         return f"{value:,.0f}"
-    return f"{value:g}"
+    if np.isfinite(value) and abs(value) >= 1e3:
+        return f"{value:,.10g}"
+    return f"{value:.10g}"
 
 
 def check_range(

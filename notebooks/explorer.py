@@ -141,6 +141,21 @@ def cli_inputs(args: dict) -> dict:
 
 
 @app.function
+def usage() -> str:
+    """What `python notebooks/explorer.py --help` prints."""
+    ranges = {
+        key: f" [{low:g}, {high:g}]" + (f" {unit}" if unit else "")
+        for key, (low, high, unit) in CONTROL_RANGES.items()
+    }
+    lines = [f"  --{key}{ranges.get(key, '')}" for key in CLI_OPTIONS]
+    return (
+        "usage: python notebooks/explorer.py [options]   (or: marimo run notebooks/explorer.py "
+        "-- [options])\nThe explorer's inputs, each as its control (ranges are the controls'):\n"
+        + "\n".join(lines)
+    )
+
+
+@app.function
 def script_report(view) -> str:
     """The tables printed by `python notebooks/explorer.py …`."""
     return "\n\n".join(
@@ -217,6 +232,9 @@ def _():
 @app.cell
 def _():
     mode = mo.app_meta().mode
+    if mode == "script" and "help" in dict(mo.cli_args()):
+        print(usage())
+        sys.exit(0)
     try:
         start = cli_inputs(dict(mo.cli_args()))
         cli_error = None

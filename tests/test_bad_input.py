@@ -36,7 +36,10 @@ API_CASES = [
     ({"isa_dev_c": 60.0}, "isa_dev_c = 60 C is outside the valid range [-50, 50] C"),
     ({"reserve_fraction": 1.0}, "reserve_fraction = 1 is outside the valid range [0, 1)"),
     ({"engines_operating": 3}, "engines_operating = 3 is outside the valid range [1, 2]"),
-    ({"weight_lb": 100000.0}, "fuel_lb = 161000 lb burns the airplane's whole weight"),
+    (
+        {"weight_lb": 100000.0},
+        "weight_lb = 100,000 lb is outside the valid range for fuel_lb = 161,000 lb",
+    ),
     ({"wave_drag": "yes"}, "wave_drag = 'yes' must be true or false"),
 ]
 
@@ -84,7 +87,24 @@ CLI_CASES = [
     (["--thickness-ratio", "0"], "thickness_ratio = 0 is outside the valid range (0, 0.25]"),
     (["--rating", "max"], "rating = 'max' is not one of: toga, mct"),
     (["--engines-operating", "0"], "engines_operating = 0 is outside the valid range [1, 2]"),
+    # a value just outside a bound is printed with the digits that put it outside
+    (["--fuel-lb", "161000.5"], "fuel_lb = 161,000.5 lb is outside the valid range (0, 161,000]"),
+    (["--sweep-deg", "60.0000001"], "sweep_deg = 60.0000001 deg is outside the valid range"),
+    (["--isa-dev-c", "-1e2"], "isa_dev_c = -100 C is outside the valid range [-50, 50] C"),
+    # options that would otherwise be ignored without a word
+    (["--pretty"], "--pretty indents the JSON: give --json too"),
+    (["--cost-index-unit", "airbus"], "--cost-index-unit airbus needs --cost-index"),
+    (["--mach", "0.2"], "mach = 0.2 is below the drag model's range at this weight, altitude"),
 ]
+
+
+def test_cli_choices_ignore_case(run_mrc):
+    """--fuel-law D, --rating TOGA, --cost-index-unit Airbus and --engine UHBPR are accepted."""
+    args = ["--fuel-law", "D", "--rating", "TOGA", "--engine", "UHBPR", "--json"]
+    upper = run_mrc("point", *args, "--cost-index", "50", "--cost-index-unit", "Airbus")
+    lower = [a.lower() for a in args] + ["--cost-index", "50", "--cost-index-unit", "airbus"]
+    assert upper.returncode == 0, upper.stderr
+    assert upper.stdout == run_mrc("point", *lower, check=True).stdout
 
 
 @pytest.mark.parametrize(("args", "message"), CLI_CASES)

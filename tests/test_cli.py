@@ -52,6 +52,11 @@ def test_point_table_default_reference_case(run_mrc):
     labels = [line.split()[0] for line in lines[3:]]
     assert labels == ["MRC", "LRC", "ECON", "M_MD", "max"]
     assert "0.7779" in lines[3]
+    # the M_MO flag, as the explorer's status shows it: CI 999's ECON and the max level exceed
+    fast = run_mrc("point", "--cost-index", "999", check=True).stdout.splitlines()
+    assert fast[1].split()[-3:] == ["M_MO", "conv", "iter"]  # "> M_MO" is third from the end
+    flags = {row.split()[0]: row.split()[-3] for row in fast[3:8]}
+    assert flags == {"MRC": "no", "LRC": "no", "ECON": "YES", "M_MD": "no", "max": "YES"}
 
 
 def test_unconverged_points_are_flagged_not_printed_as_numbers(run_mrc):
@@ -59,6 +64,8 @@ def test_unconverged_points_are_flagged_not_printed_as_numbers(run_mrc):
     out = run_mrc("point", "--fuel-law", "b", "--no-wave-drag", "--json", check=True)
     lrc = json.loads(out.stdout)["lrc"]
     assert lrc["converged"] is False and lrc["mach"] is None
+    flags = ("converged", "thrust_feasible", "above_mmo", "iterations")
+    assert all(value is None for name, value in lrc.items() if name not in flags)  # cd_wave too
     table = run_mrc("point", "--fuel-law", "b", "--no-wave-drag", check=True).stdout
     notes = [line for line in table.splitlines() if line.startswith("not converged")]
     assert len(notes) == 1 and notes[0].endswith(": LRC")
@@ -80,10 +87,18 @@ def test_no_max_level_says_why(run_mrc):
     md = json.loads(run_mrc("point", "--engines-operating", "1", "--json", check=True).stdout)
     assert md["md"]["thrust_margin_lb"] < 0 and md["max_level"]["converged"] is False
     margin = f"{md['md']['thrust_margin_lb']:,.0f}"
-    assert f"no max level: thrust is below the drag already at M_MD (margin {margin} lb)" in oei
+    assert f"thrust is below the drag at every Mach (margin at M_MD {margin} lb)" in oei
     free = run_mrc("point", "--no-wave-drag", check=True).stdout
     assert "no max level: thrust exceeds the drag up to M 0.999" in free
     assert "no max level" not in run_mrc("point", check=True).stdout
+    tiny_wing = run_mrc("point", "--wing-area-ft2", "100", check=True).stdout
+    assert "no max level: M_MD has no root in the model's range" in tiny_wing
+    # level flight only below M_MD (thrust lapses with speed): a max level, not "no level flight"
+    behind = ("--altitude-ft", "36549.8", "--weight-lb", "303564", "--engine", "uhbpr")
+    behind += ("--engines-operating", "1", "--rating", "toga", "--json")
+    near_ceiling = json.loads(run_mrc("point", *behind, check=True).stdout)
+    assert near_ceiling["md"]["thrust_margin_lb"] < 0 and near_ceiling["max_level"]["converged"]
+    assert near_ceiling["max_level"]["mach"] < near_ceiling["md"]["mach"]
 
 
 def test_toga_rating_raises_max_level_mach_and_max_level_is_feasible(run_mrc):

@@ -90,6 +90,17 @@ def test_script_mode_prints_tables():
         )
         assert bad.returncode == 2 and bad.stderr.startswith("error: "), bad.stderr
         assert "Traceback" not in bad.stderr
+    help_ = subprocess.run(
+        [sys.executable, str(NOTEBOOKS / "explorer.py"), "--help"],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        cwd=ROOT,
+    )
+    assert help_.returncode == 0 and help_.stdout.startswith("usage: "), help_.stderr
+    assert (
+        "--engines-operating" in help_.stdout and "--weight-lb [100000, 600000] lb" in help_.stdout
+    )
 
 
 def test_update_budget_after_warm_up():

@@ -12,7 +12,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from mrc_core import load_aircraft
+from mrc_core import cruise_points, load_aircraft, mach_curve
 from mrc_core.cruise import build_model, conditions, cost_ratio, evaluate_at_mach
 from mrc_core.solver import M_HI, solve_econ, solve_lrc, solve_mrc
 
@@ -141,3 +141,38 @@ def test_fused_point_fields_equal_the_model_functions(airplane, inputs, machs):
             np.testing.assert_allclose(fused[name], value, rtol=1e-15, atol=0.0, err_msg=name)
         else:
             np.testing.assert_array_equal(fused[name], value, err_msg=name)
+
+
+def brute_force_max_level(inputs: dict, grid) -> np.ndarray:
+    """The fastest grid Mach with thrust ≥ drag (NaN where there is none), per condition."""
+    margin = mach_curve(mach=grid[:, None], **inputs)["thrust_margin_lb"]
+    level = margin >= 0.0
+    fastest = np.where(level, grid[:, None], -np.inf).max(axis=0)
+    return np.where(level.any(axis=0), fastest, np.nan)
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_max_level_matches_brute_force_also_below_md(backend):
+    """Max level is the fastest Mach where thrust (eq 24) ≥ drag (eq 9), against a 0.0001-step
+    scan of M 0.2–0.999. Near a ceiling (one engine out, TOGA) level flight may exist only
+    below M_MD, since thrust lapses with speed: such points must be found, not called 'no level
+    flight'."""
+    rng = np.random.default_rng(7)
+    n = 400
+    inputs = {
+        "altitude_ft": np.append(rng.uniform(30000, 45000, n), 36549.8),
+        "weight_lb": np.append(rng.uniform(250000, 500000, n), 303564.0),
+        "engine": "uhbpr",
+        "engines_operating": 1,
+        "rating": "toga",
+    }
+    grid = np.arange(0.2, 0.999, 1e-4)
+    brute = brute_force_max_level(inputs, grid)
+    points = cruise_points(points=("md", "max_level"), backend=backend, **inputs)
+    level, md = points["max_level"], points["md"]
+    behind = level["converged"] & (level["mach"] < md["mach"])
+    assert behind.sum() >= 2  # the case that the [M_MD, M 0.999] bracket alone misses
+    assert np.array_equal(level["converged"], np.isfinite(brute))
+    found = level["converged"]
+    assert np.all(np.abs(level["mach"][found] - brute[found]) <= 1.5e-4)
+    assert np.all(np.abs(level["thrust_margin_lb"][found]) < 1e-6)

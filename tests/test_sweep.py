@@ -3,6 +3,7 @@
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 
@@ -318,6 +319,41 @@ def test_summarize_best_designs(small_sweep, capsys):
     assert "best LRC designs" in capsys.readouterr().out
 
 
+@pytest.mark.parametrize(
+    ("by", "message"),
+    [
+        ("engine,engine", "--by = 'engine,engine' names 'engine' more than once"),
+        ("fuel_law,engine,fuel_law", "names 'fuel_law' more than once"),
+        ("mrc_mach", "--by column 'mrc_mach' is not an axis of the study; group by one or more"),
+        ("point_id", "--by column 'point_id' is not an axis of the study"),
+    ],
+)
+def test_summarize_refuses_repeated_and_non_axis_by(small_sweep, capsys, by, message):
+    """Once a polars DuplicateError traceback: a repeated --by column, or an output column
+    (also kept as a design column), is one error line listing the valid --by columns."""
+    _, out = small_sweep
+    assert pipeline_main(["summarize", str(out), "--by", by]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and err.count("\n") == 1 and message in err, err
+    assert "altitude_ft, weight_lb, wing_area_ft2, sweep_deg, wave_drag, fuel_law, engine" in err
+    with pytest.raises(ValueError, match="more than once"):
+        best_designs(out, by=["engine", "engine"])
+
+
+def test_summarize_says_an_incomplete_sweep_is_partial(small_sweep, tmp_path, capsys):
+    _, out = small_sweep
+    partial = tmp_path / "partial"
+    shutil.copytree(out, partial)
+    manifest = json.loads((partial / "manifest.json").read_text())
+    manifest["status"] = "running"
+    (partial / "manifest.json").write_text(json.dumps(manifest))
+    (partial / manifest["chunks"][0]["path"]).unlink()
+    assert pipeline_main(["summarize", str(partial), "--by", "engine"]) == 0
+    title = capsys.readouterr().out.splitlines()[0]
+    left = 96 - manifest["chunks"][0]["rows"]
+    assert f"(sweep not complete: committed chunks only, {left:,} of 96 design points" in title
+
+
 def test_columns_subset_and_defaults(tmp_path):
     spec = write_spec(
         tmp_path,
@@ -406,7 +442,7 @@ BAD_SPECS = [
     ),
     ("[axes]\naltitude_ft = [30000, 70000]", ["axes.altitude_ft: altitude_ft = 70", "valid range"]),
     ("[axes]\nsweep_deg = [35, 75]", ["axes.sweep_deg: sweep_deg = 75 deg is outside the valid"]),
-    ("[axes]\nweight_lb = [100000]", ["axes.weight_lb: fuel_lb = 161", "burns the airplane's"]),
+    ("[axes]\nweight_lb = [100000]", ["axes.weight_lb: weight_lb = 100,000 lb", "usable fuel"]),
     ("[fixed]\nisa_dev_c = 80", ["fixed.isa_dev_c: isa_dev_c = 80 C is outside the valid range"]),
     ("[fixed]\nrating = 'max'", ["fixed.rating = 'max' is not one of: mct, toga"]),
     (
