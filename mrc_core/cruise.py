@@ -555,17 +555,15 @@ def _max_level_behind_md(p: Params, wave, thrust_terms, roots: dict[str, Root]) 
     fastest level-flight Mach. Where the peak is not positive there is no level flight at all.
     """
     md, level = roots["md"], roots["max_level"]
-    margin_md, _ = excess_thrust_residual(
-        np.where(md.converged, md.mach, 0.5), p, wave, thrust_terms
-    )
-    behind = md.converged & ~level.converged & (margin_md < 0.0)
-    if not behind.any():
+    unsolved = md.converged & ~level.converged
+    if not unsolved.any():
         return level
-    shape = behind.shape
-    sub = Params(*(_points(v, shape, behind) for v in p))
-    sub_wave = _points(wave, shape, behind)
-    sub_thrust = tuple(_points(v, shape, behind) for v in thrust_terms)
-    mach_md = md.mach[behind]
+    shape = unsolved.shape
+    sub = Params(*(_points(v, shape, unsolved) for v in p))
+    sub_wave = _points(wave, shape, unsolved)
+    sub_thrust = tuple(_points(v, shape, unsolved) for v in thrust_terms)
+    mach_md = md.mach[unsolved]
+    margin_md, _ = excess_thrust_residual(mach_md, sub, sub_wave, sub_thrust)
     grid = BEHIND_MD_GRID[:, None] * mach_md
     excess, _ = excess_thrust_residual(grid, sub, sub_wave, sub_thrust)
     best = np.argmax(excess, axis=0)
@@ -578,12 +576,13 @@ def _max_level_behind_md(p: Params, wave, thrust_terms, roots: dict[str, Root]) 
         lo, hi = np.where(slope > 0.0, mid, lo), np.where(slope > 0.0, hi, mid)
     peak = 0.5 * (lo + hi)
     peak_excess, _ = excess_thrust_residual(peak, sub, sub_wave, sub_thrust)
+    behind = (margin_md < 0.0) & (peak_excess > 0.0)
     found = newton_bracketed(
-        excess_thrust_residual, sub, sub_wave, sub_thrust, peak, mach_md, mach_md, peak_excess > 0.0
+        excess_thrust_residual, sub, sub_wave, sub_thrust, peak, mach_md, mach_md, behind
     )
     mach, converged, iterations = level.mach.copy(), level.converged.copy(), level.iterations.copy()
-    mach[behind], converged[behind] = found.mach, found.converged
-    iterations[behind] += found.iterations
+    mach[unsolved], converged[unsolved] = found.mach, found.converged
+    iterations[unsolved] += found.iterations
     return Root(mach, converged, iterations)
 
 
