@@ -28,12 +28,14 @@ import polars as pl
 
 from mrc_core import conditions, cruise_points, load_aircraft, mach_curve
 from mrc_core.cruise import (
+    COST_INDEX_UNITS,
     build_model,
     evaluate_at_mach,
     max_level_absent_cause,
     resolve_backend,
     solve_speeds,
 )
+from mrc_core.validation import check_choice
 
 DEFAULT_INPUTS = {
     "aircraft": "reference",
@@ -52,7 +54,10 @@ DEFAULT_INPUTS = {
     "engines_operating": None,  # all the airplane's engines
     "rating": "mct",  # the thrust rating of the max level-flight Mach
     "cost_index": (0.0, 50.0, 100.0),
+    "cost_index_unit": "boeing",  # or "airbus": the cost indices (and CI_GRID) in kg/min
 }
+# how a cost index's unit is named in tables, captions and chart axes
+COST_INDEX_UNIT_NAMES = {"boeing": "Boeing 100 lb/h", "airbus": "Airbus kg/min"}
 MACH_GRID = np.linspace(0.5, 0.95, 200)
 CI_GRID = np.linspace(0.0, 500.0, 26)
 FUEL_LAWS = ("a", "b", "c", "d")
@@ -95,7 +100,8 @@ FLAG_COLUMNS = ("converged", "thrust_feasible", "above_mmo")
 
 
 def solver_inputs(inputs: dict) -> dict:
-    """`cruise_points` keyword arguments (no cost index) from an explorer/CLI input dict."""
+    """`cruise_points` keyword arguments (no cost index, but its unit) from an explorer/CLI
+    input dict."""
     merged = {**DEFAULT_INPUTS, **inputs}
     merged.pop("cost_index")
     return merged
@@ -208,9 +214,12 @@ _BOTH = np.array([True, False])[:, None]  # row 0: with wave drag, row 1: withou
 
 
 @functools.lru_cache(maxsize=64)
-def _solve_points(key: tuple, ci: tuple):
-    """Every operating point, with (row 0) and without (row 1) wave drag, per cost index."""
-    return cruise_points(cost_index=np.array(ci), wave_drag=_BOTH, **_solver_kwargs(key))
+def _solve_points(key: tuple, ci: tuple, unit: str = "boeing"):
+    """Every operating point, with (row 0) and without (row 1) wave drag, per cost index (in
+    `unit`, boeing or airbus)."""
+    return cruise_points(
+        cost_index=np.array(ci), cost_index_unit=unit, wave_drag=_BOTH, **_solver_kwargs(key)
+    )
 
 
 @functools.lru_cache(maxsize=256)
@@ -248,6 +257,7 @@ def compute_view(inputs: dict, mach_grid=MACH_GRID) -> CruiseView:
     if not isinstance(wave_now, bool | np.bool_):
         raise ValueError(f"wave_drag = {wave_now!r} must be true or false")
     wave_now = bool(wave_now)
+    unit = check_choice("cost_index_unit", kwargs.pop("cost_index_unit"), COST_INDEX_UNITS)
     shown = dict(kwargs)
     aircraft = cached_aircraft(kwargs["aircraft"])
     aircraft.engine(kwargs["engine"])  # ValueError naming an unknown engine
@@ -262,7 +272,7 @@ def compute_view(inputs: dict, mach_grid=MACH_GRID) -> CruiseView:
     )
     law_key = tuple(item for item in key if item[0] != "fuel_law")
     with _one_solver_thread():
-        result = points_of(key, tuple(ci.tolist()))
+        result = points_of(key, tuple(ci.tolist()), unit)
         law_mrc = {law: law_mrc_of(law_key, law) for law in others}
         fields = curve_of(key, grid)
     now = 0 if wave_now else 1
@@ -354,10 +364,16 @@ def compute_view(inputs: dict, mach_grid=MACH_GRID) -> CruiseView:
         f"ISA{kwargs['isa_dev_c']:+g} °C, W = {kwargs['weight_lb']:,.0f} lb, "
         f"fuel law ({kwargs['fuel_law']}), {'with' if wave_now else 'without'} wave drag, "
         f"CI {', '.join(f'{c:g}' for c in user_ci)}"
+        + (f" ({COST_INDEX_UNIT_NAMES[unit]})" if unit != "boeing" else "")
     )
     elapsed = (time.perf_counter() - start) * 1000.0
     return CruiseView(
-        inputs={**shown, "wave_drag": wave_now, "cost_index": [float(c) for c in user_ci]},
+        inputs={
+            **shown,
+            "wave_drag": wave_now,
+            "cost_index": [float(c) for c in user_ci],
+            "cost_index_unit": unit,
+        },
         description=description,
         mmo=float(aircraft.mmo),
         table=table,
@@ -776,18 +792,18 @@ def _operating_dots(source: str, x: dict, y: dict, size: int, value_tip: dict) -
     }
 
 
-def _chart_econ() -> dict:
+def _chart_econ(unit: str = "boeing") -> dict:
     lines = {
         **_source("econ_curve"),
         "mark": {"type": "line"},
         "encoding": {
-            "x": _q("cost_index", title="cost index (100 lb/h)"),
+            "x": _q("cost_index", title=f"cost index ({COST_INDEX_UNIT_NAMES[unit]})"),
             "y": _q("mach", title="M_ECON", scale={"zero": False}),
             "color": _n("model", scale=dict(MODEL_COLORS), title=None),
             "strokeDash": _n("model", legend=None),
             "tooltip": [
                 _tip("model", kind="nominal"),
-                _tip("cost_index", fmt=".0f"),
+                _tip("cost_index", f"CI ({COST_INDEX_UNIT_NAMES[unit]})", ".0f"),
                 _tip("mach", fmt=".4f"),
                 _tip("range_nm", "range nm", ",.0f"),
             ],
@@ -799,14 +815,15 @@ def _chart_econ() -> dict:
 
 
 @functools.cache
-def _charts(model: str) -> dict[str, dict]:
-    """The five chart structures (no data) for the current wave-drag model."""
+def _charts(model: str, unit: str = "boeing") -> dict[str, dict]:
+    """The five chart structures (no data) for the current wave-drag model and cost-index
+    unit."""
     return {
         "sar": _chart_vs_mach("sar", "sar_nm_per_1000lb", "SAR nm/1000 lb"),
         "range": _chart_vs_mach("range", "range_nm", "range nm"),
         "drag": _chart_drag(model),
         "thrust": _chart_thrust(model),
-        "econ": _chart_econ(),
+        "econ": _chart_econ(unit),
     }
 
 
@@ -822,6 +839,11 @@ _INDEPENDENT = {"scale": {"color": "independent", "strokeDash": "independent"}}
 
 def _current_model(view: CruiseView) -> str:
     return MODEL_DOMAIN[0] if view.inputs["wave_drag"] else MODEL_DOMAIN[1]
+
+
+def _view_charts(view: CruiseView) -> dict[str, dict]:
+    """The chart structures of a view: its wave-drag model and cost-index unit."""
+    return _charts(_current_model(view), view.inputs.get("cost_index_unit", "boeing"))
 
 
 def markers(view: CruiseView) -> pl.DataFrame:
@@ -879,29 +901,29 @@ def _single(name: str, chart: dict, datasets: dict[str, str]) -> dict:
 
 
 def sar_spec(view: CruiseView) -> dict:
-    return _single("sar", _charts(_current_model(view))["sar"], chart_datasets(view))
+    return _single("sar", _view_charts(view)["sar"], chart_datasets(view))
 
 
 def range_spec(view: CruiseView) -> dict:
-    return _single("range", _charts(_current_model(view))["range"], chart_datasets(view))
+    return _single("range", _view_charts(view)["range"], chart_datasets(view))
 
 
 def drag_spec(view: CruiseView) -> dict:
-    return _single("drag", _charts(_current_model(view))["drag"], chart_datasets(view))
+    return _single("drag", _view_charts(view)["drag"], chart_datasets(view))
 
 
 def thrust_spec(view: CruiseView) -> dict:
-    return _single("thrust", _charts(_current_model(view))["thrust"], chart_datasets(view))
+    return _single("thrust", _view_charts(view)["thrust"], chart_datasets(view))
 
 
 def econ_spec(view: CruiseView) -> dict:
-    return _single("econ", _charts(_current_model(view))["econ"], chart_datasets(view))
+    return _single("econ", _view_charts(view)["econ"], chart_datasets(view))
 
 
 def cruise_specs(view: CruiseView) -> dict[str, dict]:
     """The five charts as separate Vega-Lite dicts (name → spec), e.g. for `mrc report`."""
     datasets = chart_datasets(view)
-    charts = _charts(_current_model(view))
+    charts = _view_charts(view)
     return {name: _single(name, chart, datasets) for name, chart in charts.items()}
 
 
@@ -909,7 +931,7 @@ def explorer_spec(view: CruiseView) -> dict:
     """The five charts in one Vega-Lite spec (two per row) sharing its datasets: the explorer
     sends the Mach curve once, and a click on an operating point in either the SAR or the
     range chart selects it (`point_id`) in both."""
-    charts = _charts(_current_model(view))
+    charts = _view_charts(view)
     return {
         "$schema": alt.SCHEMA_URL,
         "datasets": chart_datasets(view),
@@ -948,6 +970,7 @@ h1{font-size:1.5em}h2{font-size:1.2em;margin-top:1.6em;border-bottom:1px solid #
 .charts{display:flex;flex-wrap:wrap;gap:1em}.chart{border:1px solid #eee;padding:.3em}
 pre{background:#f7f7f7;padding:.6em;overflow:auto;font-size:12px}
 .note{color:#555}
+.warning{color:#8a4b00;background:#fff4e0;border-left:4px solid #e69500;padding:.4em .7em}
 """
     )
     return (
@@ -981,13 +1004,16 @@ def point_report_html(inputs: dict) -> str:
     diag = view.table.filter(
         ~pl.col("converged") | ~pl.col("thrust_feasible") | pl.col("above_mmo")
     )
+    caption = (
+        f"MRC, LRC, ECON ({COST_INDEX_UNIT_NAMES[view.inputs['cost_index_unit']]}), M_MD, max level"
+    )
     body = [
         "<h1>Cruise performance at one condition</h1>",
         f"<p class='note'>{html.escape(view.description)}</p>",
         "<h2>Inputs</h2>",
         _inputs_table(view.inputs),
         "<h2>Operating points</h2>",
-        html_table(view.table, POINT_COLUMNS, "points", "MRC, LRC, ECON, M_MD and max level"),
+        html_table(view.table, POINT_COLUMNS, "points", caption),
         html_table(view.delta, DELTA_COLUMNS, "wave-delta", "With / without wave drag"),
         html_table(view.fuel_laws, FUEL_LAW_COLUMNS, "fuel-laws", "MRC by fuel law (Table 4)"),
         "<h2>Charts</h2>",
@@ -1001,11 +1027,34 @@ def point_report_html(inputs: dict) -> str:
     return _page("mrc point report", body)
 
 
-def write_point_report(inputs: dict, out: str | Path) -> Path:
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(point_report_html(inputs), encoding="utf-8")
+def check_out(out: str | Path, name: str = "out") -> Path:
+    """The report's output path: ValueError if it is a directory or its folder cannot be made
+    (checked before anything is computed)."""
+    path = Path(out)
+    if path.is_dir():
+        raise ValueError(
+            f"{name} = {str(out)!r} is a directory; give the path of an .html file "
+            f"(e.g. {str(path / 'report.html')!r})"
+        )
+    for parent in path.parents:
+        if parent.exists() and not parent.is_dir():
+            raise ValueError(f"{name} = {str(out)!r}: {str(parent)!r} is a file, not a folder")
+    return path
+
+
+def _write(html_text_of, out: str | Path) -> Path:
+    out = check_out(out)
+    text = html_text_of()
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(text, encoding="utf-8")
+    except OSError as error:
+        raise ValueError(f"out = {str(out)!r} cannot be written ({error.strerror})") from None
     return out
+
+
+def write_point_report(inputs: dict, out: str | Path) -> Path:
+    return _write(lambda: point_report_html(inputs), out)
 
 
 # ------------------------------------------------------------------------------- sweep datasets
@@ -1028,7 +1077,7 @@ BEST_COLUMNS = (
     ("wave_drag", "wave drag", "{}"),
     ("mrc_mach", "M_MRC", "{:.4f}"),
     ("mrc_range_nm", "MRC range nm", "{:,.0f}"),
-    ("mrc_sar_nm_per_1000lb", "MRC SAR", "{:.2f}"),
+    ("mrc_sar_nm_per_1000lb", "MRC SAR nm/1000 lb", "{:.2f}"),
     ("lrc_mach", "M_LRC", "{:.4f}"),
     ("max_level_mach", "max level Mach", "{:.4f}"),
 )
@@ -1264,13 +1313,38 @@ def sweep_summary(frame: pl.LazyFrame) -> pl.DataFrame:
     return frame.group_by(keys).agg(aggregates).sort(keys).collect()
 
 
+# the number format of a float column of a sweep table, by the end of its name (the unit)
+FLOAT_FORMATS = (
+    ("mach", "{:.4f}"),  # M_MRC, mrc_mach_cr, ...
+    ("_ft", "{:,.0f}"),
+    ("_ft2", "{:,.0f}"),
+    ("_lb", "{:,.0f}"),
+    ("_nm", "{:,.0f}"),
+    ("_lb_per_h", "{:,.0f}"),
+    ("_nm_per_1000lb", "{:.2f}"),
+    ("_deg", "{:.1f}"),
+    ("_kt", "{:.1f}"),
+    ("_c", "{:+g}"),
+    ("bpr", "{:g}"),
+    ("cost_index", "{:g}"),
+)
+
+
+def float_pattern(name: str) -> str:
+    """The format of a float column named `name` (fixed point by its unit: never `4e+05`)."""
+    for end, pattern in FLOAT_FORMATS:
+        if name.endswith(end) or (end == "mach" and "mach" in name):
+            return pattern
+    return "{:,.4f}"
+
+
 def _generic_columns(df: pl.DataFrame, skip=()):
     out = []
     for name, dtype in df.schema.items():
         if name in skip:
             continue
         if dtype.is_float():
-            pattern = "{:.4f}" if "mach" in name else "{:,.4g}"
+            pattern = float_pattern(name)
         elif dtype.is_integer():
             pattern = "{:,}"
         else:
@@ -1336,6 +1410,23 @@ def _left_out(what: str, columns: str) -> str:
 _SOLVED_POINT = {"mrc_converged": "MRC", "lrc_converged": "LRC", "max_level_converged": "max-level"}
 
 
+def _completeness(ds: SweepDataset, total: int) -> list[str]:
+    """A warning at the top of the report of a sweep that is not complete (running or killed),
+    as `mrc summarize` says it; of a folder without a manifest, that it cannot tell."""
+    if not ds.manifest:
+        return [
+            "<p class='warning' id='incomplete'>No manifest.json: whether this sweep is "
+            f"complete is unknown ({total:,} design points read).</p>"
+        ]
+    from pipelines.summarize import incomplete_note
+
+    note = incomplete_note(ds.manifest, total)
+    if note is None:
+        return []
+    text = html.escape(note[0].upper() + note[1:])
+    return [f"<p class='warning' id='incomplete'><strong>{text}.</strong></p>"]
+
+
 def sweep_report_html(path: str | Path, top: int = 15, diag_rows: int = 50) -> str:
     """The HTML of `mrc report DIR`: inputs, summary, best designs, charts, diagnostics."""
     ds = open_dataset(path)
@@ -1346,6 +1437,7 @@ def sweep_report_html(path: str | Path, top: int = 15, diag_rows: int = 50) -> s
     best = None if best is None else _labelled(best)
     body = [
         "<h1>Cruise sweep report</h1>",
+        *_completeness(ds, total),
         f"<p class='note'>{html.escape(str(ds.path))}: {total:,} design points; schemas: "
         f"{', '.join(ds.schema_names) or 'pipelines.schemas not available'}.</p>",
         "<h2>Inputs</h2>",
@@ -1353,26 +1445,36 @@ def sweep_report_html(path: str | Path, top: int = 15, diag_rows: int = 50) -> s
         f"<pre>{html.escape(json.dumps(ds.manifest, indent=2, default=str))}</pre></details>",
     ]
     axis_rows = [
-        {"point": axis, "values": ", ".join(format_value(v, "{:g}") for v in ds.axis_values(axis))}
+        {
+            "axis": axis,
+            "values": "; ".join(format_value(v, float_pattern(axis)) for v in ds.axis_values(axis)),
+        }
         for axis in ds.axes()
     ]
     body.append(
         html_table(
-            pl.DataFrame(axis_rows), (("values", "values", "{}"),), "axes", "Axes", label="point"
+            pl.DataFrame(axis_rows), (("values", "values", "{}"),), "axes", "Axes", label="axis"
         )
     )
     body += [
         "<h2>Summary</h2>",
         html_table(
             summary.with_columns(
-                point=pl.concat_str(
-                    [pl.col(c).cast(pl.String) for c in summary.columns[:3]], separator=" / "
+                group=pl.concat_str(
+                    [
+                        pl.when(c).then(pl.lit("wave drag")).otherwise(pl.lit("no wave drag"))
+                        if summary.schema[c] == pl.Boolean
+                        else pl.col(c).cast(pl.String)
+                        for c in summary.columns[:3]
+                    ],
+                    separator=" / ",
                 )
             ),
-            _generic_columns(summary),
+            _generic_columns(summary, skip=("group",)),
             "summary",
             "Design points and diagnostics by engine / fuel law / wave drag",
-            key="point",
+            key="group",
+            label="group",
         ),
         "<h2>Best designs (largest MRC range)</h2>",
         _left_out("No ranking", "mrc_range_nm")
@@ -1407,19 +1509,23 @@ def sweep_report_html(path: str | Path, top: int = 15, diag_rows: int = 50) -> s
     ]
     if ds.econ is not None and best is not None and best.height:
         best_id = best["point_id"][0]
-        econ = (
-            ds.econ.filter(pl.col("point_id") == best_id)
-            .sort("cost_index")
-            .collect()
-            .with_columns(point=pl.format("CI {}", pl.col("cost_index")))
-        )
+        econ = ds.econ.filter(pl.col("point_id") == best_id).sort("cost_index").collect()
+        labels = [f"CI {format_value(c, '{:g}')}" for c in econ["cost_index"]]
+        econ = econ.with_columns(point=pl.Series(labels, dtype=pl.String))
+        unit = ds.manifest.get("spec", {}).get("resolved", {}).get("cost_index_unit")
         cols = tuple(
             (f"econ_{f}", h, p) for f, h, p in POINT_COLUMNS if f"econ_{f}" in econ.columns
         )
         body += [
             "<h2>ECON of the best design</h2>",
             html_table(
-                econ, cols, "econ", f"ECON by cost index, design point {best_id}", key="point"
+                econ,
+                cols,
+                "econ",
+                "ECON by cost index"
+                + (f" ({COST_INDEX_UNIT_NAMES[unit]})" if unit in COST_INDEX_UNIT_NAMES else "")
+                + f", design point {best_id}",
+                key="point",
             ),
         ]
     body += _diagnostics(ds, diag_rows)
@@ -1427,7 +1533,4 @@ def sweep_report_html(path: str | Path, top: int = 15, diag_rows: int = 50) -> s
 
 
 def write_sweep_report(path: str | Path, out: str | Path) -> Path:
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(sweep_report_html(path), encoding="utf-8")
-    return out
+    return _write(lambda: sweep_report_html(path), out)

@@ -16,6 +16,39 @@ from .sweep import POINTS_DIR, SweepError, read_manifest
 
 METRICS = {"range": "range_nm", "sar": "sar_nm_per_1000lb"}
 DESIGN_COLUMNS = ("point_id",) + tuple(reversed(AXIS_ORDER)) + ("bpr",)
+BY_COLUMNS = DESIGN_COLUMNS[1:]  # what --by may group on: the study's axes (and bpr)
+
+
+def incomplete_note(manifest: dict, committed: int | None = None) -> str | None:
+    """None for a complete sweep; else what `mrc summarize` and `mrc report` say about it: the
+    manifest's status stays "running" until every chunk is committed, so it is also that of a
+    killed run. `committed`, the design points read, is compared with the study's total."""
+    if manifest.get("status") == "complete":
+        return None
+    note = "sweep not complete: committed chunks only"
+    total = manifest.get("rows", {}).get("points")
+    if committed is not None and isinstance(total, int):
+        note += f", {committed:,} of {total:,} design points"
+    return note + " — still running, or stopped: rerun the same `mrc sweep` to resume"
+
+
+def check_by(by) -> list[str]:
+    """The --by columns, each an axis of the study and given once (ValueError otherwise)."""
+    by = [b for b in by if b]
+    valid = ", ".join(BY_COLUMNS)
+    for column in by:
+        if column not in BY_COLUMNS:
+            raise ValueError(
+                f"--by column {column!r} is not an axis of the study"
+                f"{did_you_mean(column, BY_COLUMNS)}; group by one or more of: {valid}"
+            )
+    repeated = sorted({c for c in by if by.count(c) > 1}, key=by.index)
+    if repeated:
+        raise ValueError(
+            f"--by = {','.join(by)!r} names {', '.join(repr(c) for c in repeated)} more than "
+            f"once; give each column once (of: {valid})"
+        )
+    return by
 
 
 def scan_points(out) -> pl.LazyFrame:
@@ -40,9 +73,9 @@ def best_designs(
     """
     if point not in POINT_OUTPUTS:
         raise ValueError(f"--point = {point!r} is not one of: {', '.join(POINT_OUTPUTS)}")
+    by = check_by(by)
     lf = scan_points(out)
     names = lf.collect_schema().names()
-    by = [b for b in by if b]
     for column in by:
         if column not in names:
             raise ValueError(
@@ -100,8 +133,11 @@ def run_summarize(args) -> int:
         return 0
     manifest = read_manifest(args.dir)
     title = f"best {args.point.upper()} designs in {args.dir}"
+    note = None
     if manifest.get("status") != "complete":
-        title += " (sweep not complete: committed chunks only)"
+        note = incomplete_note(manifest, scan_points(args.dir).select(pl.len()).collect().item())
+    if note:
+        title += f" ({note})"
     print(title)
     pt = args.point
     for row in table.iter_rows(named=True):

@@ -4,6 +4,7 @@ import html
 import json
 import math
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -98,7 +99,74 @@ def test_point_report_bad_input_is_one_error_line(tmp_path):
     assert done.returncode == 2
     assert done.stderr.startswith("error: ") and "weight_lb" in done.stderr
     done = mrc("report", "--out", tmp_path / "x.html")
-    assert done.returncode == 2 and "either a sweep DIR or --point" in done.stderr
+    assert done.returncode == 2 and "nothing to report: give a sweep DIR or --point" in done.stderr
+
+
+def test_point_report_honours_cost_index_unit(tmp_path):
+    """`--cost-index-unit airbus` reaches the ECON solve (it was once dropped, so the report
+    showed Boeing's M_ECON) and is named wherever a cost index is shown."""
+    out = tmp_path / "airbus.html"
+    args = ("--cost-index", 50, "--cost-index-unit", "airbus")
+    done = mrc("report", "--point", *args, "--out", out)
+    assert done.returncode == 0, done.stderr
+    page = out.read_text()
+    airbus = cruise_points(cost_index=50, cost_index_unit="airbus").point()["econ"]
+    boeing = cruise_points(cost_index=50).point()["econ"]
+    shown = float(cells(page, "points")["econ_50"]["mach"])
+    assert shown == pytest.approx(airbus["mach"], rel=1e-12)
+    assert shown != pytest.approx(boeing["mach"], rel=1e-3)
+    assert "CI 50 (Airbus kg/min)" in page and "ECON (Airbus kg/min)" in page
+    assert "cost index (Airbus kg/min)" in page  # the M_ECON chart's axis
+    # the API: the view's ECON-vs-CI curve is in the same unit
+    view = report.compute_view({"cost_index": [100.0], "cost_index_unit": "airbus"})
+    assert view.inputs["cost_index_unit"] == "airbus"
+    curve = view.econ_curve.filter(
+        (pl.col("model") == "with wave drag") & (pl.col("cost_index") == 100.0)
+    )
+    expected = cruise_points(cost_index=100, cost_index_unit="airbus").point()["econ"]["mach"]
+    assert curve["mach"][0] == pytest.approx(expected, rel=1e-12)
+    assert report.compute_view({}).inputs["cost_index_unit"] == "boeing"
+    with pytest.raises(ValueError, match="cost_index_unit = 'kg' is not one of: boeing, airbus"):
+        report.compute_view({"cost_index_unit": "kg"})
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--point", "--mach", "0.8"], "--mach is not part of the point report; use mrc point"),
+        (
+            ["--point", "--cost-indices", "0,50", "--cost-index", "50"],
+            "give either --cost-index (50) or --cost-indices ('0,50'), not both",
+        ),
+        (["DIR", "--altitude-ft", "20000"], "--altitude-ft 20000 is a point option, not used"),
+        (
+            ["DIR", "--cost-index-unit", "airbus", "--no-wave-drag", "--cost-indices", "0"],
+            "--no-wave-drag, --cost-index-unit airbus, --cost-indices 0 are point options",
+        ),
+        ([], "nothing to report: give a sweep DIR or --point"),
+        (["DIR", "--point"], "give either a sweep DIR or --point, not both"),
+        (["DIR", "--out", "FOLDER"], "--out = 'FOLDER' is a directory; give the path of an .html"),
+        (["--point", "--out", "FOLDER"], "--out = 'FOLDER' is a directory"),
+    ],
+)
+def test_report_refuses_what_it_would_ignore(sweep_dir, tmp_path, capsys, args, message):
+    """An option the report would not use, or a choice it cannot make, is one error line
+    (exit status 2) naming it, never silently ignored; --out a directory is not a traceback."""
+    from mrc_core.cli import main
+
+    folder = tmp_path / "folder"
+    folder.mkdir()
+    names = {"DIR": str(sweep_dir), "FOLDER": str(folder)}
+    argv = ["report", *(names.get(a, a) for a in args)]
+    if "--out" not in argv:
+        argv += ["--out", str(tmp_path / "x.html")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and err.count("\n") == 1, err
+    assert message.replace("FOLDER", str(folder)) in err
+    assert not (tmp_path / "x.html").exists() and not any(folder.iterdir())
+    with pytest.raises(ValueError, match="is a directory"):
+        report.write_point_report({}, folder)
 
 
 def test_sweep_report_best_designs_equal_dataset(sweep_dir, tmp_path):
@@ -122,7 +190,47 @@ def test_sweep_report_best_designs_equal_dataset(sweep_dir, tmp_path):
     assert int(counts.group(1)) == bad.height
     assert page.count("<svg") >= 6
     econ = cells(page, "econ")
-    assert set(econ) == {"CI 0.0", "CI 50.0", "CI 100.0"}
+    assert set(econ) == {"CI 0", "CI 50", "CI 100"}
+    assert "id='incomplete'" not in page  # a complete sweep says nothing about it
+
+
+def test_sweep_report_numbers_are_fixed_point_with_units(sweep_dir):
+    """Every number in the sweep report's tables in a fixed-point format (no `4e+05`, no
+    `1.074e+04` beside `9,147`), the units in the headers, CI labels without `.0`."""
+    page = report.sweep_report_html(sweep_dir)
+    texts = re.findall(r'<td data-field="([^"]*)" data-value="[^"]*">([^<]*)</td>', page)
+    assert texts
+    assert not [t for t in texts if re.search(r"\de[+-]\d", t[1])]
+    thousands = re.compile(r"^\d{1,3}(,\d{3})*$")
+    for field, text in texts:
+        if field in ("altitude_ft", "weight_lb", "max_mrc_range_nm", "mrc_range_nm"):
+            assert thousands.match(text), (field, text)
+    diag = page.split('id="not-converged"', 1)[1].split("</table>", 1)[0]
+    assert re.search(r'data-field="altitude_ft" data-value="37000.0">37,000<', diag)
+    assert "<th>MRC SAR nm/1000 lb</th>" in page
+    assert "<thead><tr><th>axis</th><th>values</th>" in page
+    assert "29,000; 33,000; 37,000" in page
+
+
+def test_sweep_report_of_an_incomplete_sweep(sweep_dir, tmp_path):
+    """A sweep still running or killed (manifest status not complete, chunks missing) is
+    reported as such at the top, with the design points read of the study's total."""
+    partial = tmp_path / "partial"
+    shutil.copytree(sweep_dir, partial)
+    manifest = json.loads((partial / "manifest.json").read_text())
+    manifest["status"] = "running"
+    (partial / "manifest.json").write_text(json.dumps(manifest))
+    first = manifest["chunks"][0]
+    (partial / first["path"]).unlink()
+    (partial / first["path"].replace("points/", "econ/", 1)).unlink(missing_ok=True)
+    out = tmp_path / "partial.html"
+    done = mrc("report", partial, "--out", out)
+    assert done.returncode == 0, done.stderr
+    page = out.read_text()
+    left = 96 - first["rows"]
+    warning = page.split("<h1>Cruise sweep report</h1>", 1)[1].split("</p>", 1)[0]
+    assert "id='incomplete'" in warning and "Sweep not complete" in warning
+    assert f"{left:,} of 96 design points" in warning
 
 
 def make_subset_sweep(folder: Path, columns: list[str]) -> Path:
