@@ -353,6 +353,9 @@ def compute_view(inputs: dict, mach_grid=MACH_GRID) -> CruiseView:
         for k, v in fields.items()
         if k not in FLAG_COLUMNS and k != "iterations"
     }
+    # Too slow for the polar: C_L puts the Korn M_DD (eq 12) at or below 0, so no curve there
+    outside = frame["mach_dd"] <= 0.0
+    frame = {k: v if k == "mach" else np.where(outside, np.nan, v) for k, v in frame.items()}
     curve = pl.DataFrame({**frame, "model": np.repeat(MODEL_DOMAIN, len(grid))})
 
     cond = result.conditions
@@ -1386,8 +1389,8 @@ def _diagnostics(ds: SweepDataset, diag_rows: int) -> list[str]:
         f"<p id='diag-counts' data-not-converged='{n_bad}' data-thrust-limited='{n_lim}'>"
         f"{n_bad:,} design points have a non-converged {which} point "
         "(no root with M ≤ 0.999; max level is often NaN without wave drag, where thrust exceeds "
-        "drag up to that bound, and above the ceiling, where thrust is below the drag already at "
-        f"M_MD); {n_lim:,} have an MRC that {rating} cannot sustain.</p>"
+        "drag up to that bound, and above the ceiling, where thrust is below the drag at every "
+        f"Mach); {n_lim:,} have an MRC that {rating} cannot sustain.</p>"
     )
     for name, sub in (("not-converged", bad), ("thrust-limited", limited)):
         rows = _labelled(sub.select("point_id", *diag_cols, *flags).head(diag_rows).collect())

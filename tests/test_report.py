@@ -364,3 +364,16 @@ def test_view_tables_and_formatting():
     with pytest.raises(ValueError, match="weight_lb"):
         report.compute_view({"weight_lb": -1.0})
     assert np.isfinite(view.elapsed_ms)
+
+
+def test_view_curve_leaves_out_machs_below_the_polar():
+    """At FL450, 600,000 lb and 1,000 ft² the slow end of the Mach grid has C_L > 10, where the
+    Korn M_DD (eq 12) is negative: the curve has no numbers there (they were drawn before)."""
+    view = report.compute_view(
+        {"altitude_ft": 45000.0, "weight_lb": 600000.0, "wing_area_ft2": 1000.0}
+    )
+    curve = view.curve.with_columns(pl.col(pl.Float64).fill_nan(None))
+    slow = curve.filter(pl.col("mach") < 0.8)
+    assert slow.height > 0 and slow["cd"].null_count() == slow.height
+    assert (curve["mach_dd"].drop_nulls() > 0).all() and curve["cd"].drop_nulls().len() > 0
+    json.dumps(report.cruise_specs(view), allow_nan=False)
