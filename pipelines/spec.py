@@ -177,6 +177,8 @@ def load_spec(path) -> Spec:
             data = tomllib.load(handle)
     except tomllib.TOMLDecodeError as error:
         raise SpecError(f"{path}: not valid TOML ({error})") from None
+    except UnicodeDecodeError as error:
+        raise SpecError(f"{path}: not UTF-8 text, as TOML must be ({error.reason})") from None
     except OSError as error:
         raise SpecError(f"spec {str(path)!r} cannot be read ({error.strerror})") from None
     return spec_from_dict(data, source=str(path), base_dir=path.parent)
@@ -217,8 +219,8 @@ def _range_values(src: str, where: str, table: dict) -> list:
     return [float(f"{start + i * step:.12g}") for i in range(count)]
 
 
-def _axis_values(src: str, name: str, value) -> list:
-    where = f"axes.{name}"
+def _axis_values(src: str, name: str, value, table: str = "axes") -> list:
+    where = f"{table}.{name}"
     if isinstance(value, dict):
         if name in ("engine", "fuel_law", "wave_drag"):
             raise SpecError(f"{src}: {where} must be a list of values, not a range")
@@ -327,8 +329,8 @@ def spec_from_dict(data: dict, source: str = "<spec>", base_dir=None) -> Spec:
     if not isinstance(description, str):
         raise SpecError(f"{src}: description must be a string")
     axes_in = dict(_check_table(src, "axes", data.get("axes", {}), AXIS_KEYS))
-    fixed_keys = FIXED_KEYS + tuple(k for k in AXIS_KEYS if k != "cost_index")
-    fixed_in = dict(_check_table(src, "fixed", data.get("fixed", {}), fixed_keys))
+    fixed_in = dict(_check_table(src, "fixed", data.get("fixed", {}), FIXED_KEYS + AXIS_KEYS))
+    from_fixed = {key for key in fixed_in if key in AXIS_KEYS}
     for key in list(fixed_in):
         if key in AXIS_KEYS:
             if key in axes_in:
@@ -339,7 +341,10 @@ def spec_from_dict(data: dict, source: str = "<spec>", base_dir=None) -> Spec:
     if "engine" in axes_in and "bpr" in axes_in:
         raise SpecError(f"{src}: give either axes.engine (names) or axes.bpr (values), not both")
 
-    values = {name: _axis_values(src, name, axes_in[name]) for name in axes_in}
+    values = {
+        name: _axis_values(src, name, axes_in[name], "fixed" if name in from_fixed else "axes")
+        for name in axes_in
+    }
 
     # engines: names of the airplane's engines, or BPR values resolved against its engine table
     table = ", ".join(f"{e.name} (bpr {e.bpr:g})" for e in aircraft.engines.values())
@@ -443,11 +448,11 @@ def spec_from_dict(data: dict, source: str = "<spec>", base_dir=None) -> Spec:
     }
 
     # every value against the model's valid ranges, via the core's own checks
-    where = {name: f"axes.{name}" for name in NUMERIC_AXES}
+    where = {name: f"{'fixed' if name in from_fixed else 'axes'}.{name}" for name in NUMERIC_AXES}
     where.update({name: f"fixed.{name}" for name in FIXED_INPUT_KEYS})
     inputs = {k: v for k, v in fixed.items() if v is not None}
     checks = [({}, "fixed")]
-    checks += [({name: np.array(axes[name])}, f"axes.{name}") for name in NUMERIC_AXES]
+    checks += [({name: np.array(axes[name])}, where[name]) for name in NUMERIC_AXES]
     for overrides, default_where in checks:
         for engine in axes["engine"]:
             for law in axes["fuel_law"]:

@@ -479,7 +479,7 @@ def read_manifest(out) -> dict:
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
         raise SweepError(
             f"{path} is corrupted ({error}); refusing to touch {out} — "
-            "move it away or choose another --out"
+            "move it away (a new sweep can also go to another --out)"
         ) from None
     required = ("format", "spec_hash", "layout", "chunks", "rows")
     if not isinstance(manifest, dict) or manifest.get("format") != FORMAT:

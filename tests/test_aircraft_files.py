@@ -319,3 +319,9 @@ def test_cli_reports_engine_file_errors(tmp_path, run_mrc):
     assert out.stderr.startswith("error: ")
     assert "field count = 1.9 must be a whole number" in out.stderr
     assert "Traceback" not in out.stderr
+
+
+def test_file_that_is_not_utf8_names_the_file(tmp_path):
+    path = tmp_path / "latin1.toml"
+    path.write_bytes((AIRCRAFT_DIR / "reference.toml").read_bytes() + b'# "Fl\xfcgel"\n')
+    refused(path, "not UTF-8 text, as TOML must be")

@@ -383,6 +383,18 @@ cost_index = [20]
     assert (row["fuel_lb"], row["reserve_fraction"], row["engines_operating"]) == (161000.0, 0.1, 2)
 
 
+def test_any_axis_may_be_fixed_as_one_value(tmp_path):
+    """`[fixed] cost_index = 50` (and any other axis) is the axis with that one value."""
+    fixed = load_spec(
+        write_spec(tmp_path, "[fixed]\ncost_index = 50\nengine = 'uhbpr'\n", "f.toml")
+    )
+    axes = load_spec(
+        write_spec(tmp_path, "[axes]\ncost_index = [50]\nengine = ['uhbpr']\n", "a.toml")
+    )
+    assert fixed.cost_index == axes.cost_index == (50.0,)
+    assert fixed.axes == axes.axes
+
+
 def test_fixed_rating_sets_the_thrust_of_every_point(tmp_path):
     """fixed.rating = "toga" gives `mrc point --rating toga`'s numbers; left out, it is MCT,
     and the hash of a spec without the key is that of one with rating = "mct"."""
@@ -445,6 +457,9 @@ BAD_SPECS = [
     ("[axes]\nweight_lb = [100000]", ["axes.weight_lb: weight_lb = 100,000 lb", "usable fuel"]),
     ("[fixed]\nisa_dev_c = 80", ["fixed.isa_dev_c: isa_dev_c = 80 C is outside the valid range"]),
     ("[fixed]\nrating = 'max'", ["fixed.rating = 'max' is not one of: mct, toga"]),
+    ("[fixed]\nengine = 5", ["fixed.engine value 5 must be a name (string)"]),
+    ("[fixed]\naltitude_ft = 80000", ["fixed.altitude_ft: altitude_ft = 80,000 ft is outside"]),
+    ("[fixed]\ncost_index = [0, 50]", ["fixed.cost_index must be a single value"]),
     (
         "[fixed]\nfuel_lb = 200000",
         ["fixed.fuel_lb: fuel_lb = 200,000 lb is outside the valid range (0, 161,000] lb"],
@@ -482,6 +497,14 @@ def test_bad_spec_is_refused_with_one_message(tmp_path, capsys, text, messages):
     for message in messages:
         assert message in err
     assert not out.exists()  # validated before anything is written
+
+
+def test_spec_that_is_not_utf8_names_the_file(tmp_path, capsys):
+    spec = tmp_path / "latin1.toml"
+    spec.write_bytes(b'description = "Fl\xfcgel"\n')
+    assert pipeline_main(["sweep", str(spec), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {spec}: not UTF-8 text") and err.count("\n") == 1, err
 
 
 def test_bad_spec_through_mrc_console_script(tmp_path):
