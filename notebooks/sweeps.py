@@ -65,6 +65,36 @@ def _():
     return
 
 
+@app.function
+def script_summary(path: str) -> str:
+    """What `python notebooks/sweeps.py --dataset DIR` prints: the browser's summary table."""
+    ds = views.open_dataset(path)
+    rows = ds.points.select(pl.len()).collect().item()
+    with pl.Config(tbl_rows=-1, tbl_cols=-1, tbl_width_chars=200):
+        return f"{path}: {rows:,} design points\n{views.sweep_summary(ds.points)}"
+
+
+@app.cell
+def _():
+    # Script mode (`python notebooks/sweeps.py --dataset DIR`): the summary as text, no app.
+    if mo.app_meta().mode == "script":
+        import sys
+
+        _dataset = mo.cli_args().get("dataset")
+        try:
+            if not _dataset:
+                raise ValueError(
+                    "give --dataset DIR (a directory written by mrc sweep); the app is "
+                    "`marimo run notebooks/sweeps.py -- --dataset DIR`"
+                )
+            print(script_summary(str(_dataset)))
+        except ValueError as _error:
+            print(f"error: {_error}", file=sys.stderr)
+            sys.exit(2)
+        sys.exit(0)
+    return
+
+
 @app.cell
 def _():
     _arg = mo.cli_args().get("dataset") or ""

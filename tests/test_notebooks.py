@@ -1,5 +1,6 @@
 """The marimo notebooks: importable logic, script mode, and `marimo check`."""
 
+import functools
 import json
 import subprocess
 import sys
@@ -184,3 +185,18 @@ def test_sweep_browser_logic(tmp_path):
     assert shown["rows"] == 24
     assert set(shown["best"]["engine"]) == {"hbpr"}
     assert shown["heatmap"].to_dict()["mark"]["type"] == "rect"
+
+
+def test_sweep_browser_script_mode_prints_the_summary(tmp_path):
+    """`python notebooks/sweeps.py --dataset DIR` prints the summary (it printed nothing)."""
+    from test_report import make_subset_sweep
+
+    folder = make_subset_sweep(tmp_path, ["mrc_mach", "lrc_mach"])
+    script = [sys.executable, str(NOTEBOOKS / "sweeps.py")]
+    run = functools.partial(subprocess.run, capture_output=True, text=True, timeout=180, cwd=ROOT)
+    done = run([*script, "--dataset", str(folder)])
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith(f"{folder}: 16 design points")
+    assert "points" in done.stdout and "wave_drag" in done.stdout  # the subset has no flags
+    missing = run(script)
+    assert missing.returncode == 2 and missing.stderr.startswith("error: give --dataset DIR")
