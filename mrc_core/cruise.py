@@ -580,7 +580,7 @@ def _max_level_behind_md(p: Params, wave, thrust_terms, roots: dict[str, Root]) 
     found = newton_bracketed(
         excess_thrust_residual, sub, sub_wave, sub_thrust, peak, mach_md, mach_md, behind
     )
-    mach, converged, iterations = level.mach.copy(), level.converged.copy(), level.iterations.copy()
+    mach, converged, iterations = (np.array(a) for a in level)  # copies, 0-d for one point
     mach[unsolved], converged[unsolved] = found.mach, found.converged
     iterations[unsolved] += found.iterations
     return Root(mach, converged, iterations)
