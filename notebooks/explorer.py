@@ -5,6 +5,7 @@ app = marimo.App(width="full", app_title="MRC cruise explorer")
 
 with app.setup:
     import json
+    import math
     import sys
     import time
 
@@ -93,6 +94,23 @@ class vega_chart(UIElement[dict, list]):
 
 
 @app.function
+def rejoin_negatives(args: dict) -> dict:
+    """marimo reads `--isa-dev-c -10` as two flags, {"isa-dev-c": "", "10": ""}: join them."""
+    joined, previous = {}, None
+    for key, value in args.items():
+        try:
+            number = previous is not None and joined[previous] == "" and value == ""
+            number = number and float(key) >= 0.0
+        except ValueError:
+            number = False
+        if number:
+            joined[previous], previous = f"-{key}", None
+        else:
+            joined[key], previous = value, key
+    return joined
+
+
+@app.function
 def cli_inputs(args: dict) -> dict:
     """Explorer inputs from `--altitude-ft 35000 …` (script mode, or `marimo run … -- …`).
 
@@ -100,7 +118,7 @@ def cli_inputs(args: dict) -> dict:
     of its control (CONTROL_RANGES).
     """
     inputs = dict(views.DEFAULT_INPUTS)
-    for key, raw in args.items():
+    for key, raw in rejoin_negatives(args).items():
         if key not in CLI_OPTIONS:
             options = ", ".join(f"--{name}" for name in CLI_OPTIONS)
             raise ValueError(f"unknown option --{key} (options: {options})")
@@ -153,6 +171,16 @@ def usage() -> str:
         "-- [options])\nThe explorer's inputs, each as its control (ranges are the controls'):\n"
         + "\n".join(lines)
     )
+
+
+@app.function
+def table_json(view) -> str:
+    """`--json`: the operating-point rows as strict JSON, a missing number as null (not NaN)."""
+    rows = [
+        {k: None if isinstance(v, float) and not math.isfinite(v) else v for k, v in row.items()}
+        for row in view.table.to_dicts()
+    ]
+    return json.dumps(rows, default=str, allow_nan=False)
 
 
 @app.function
@@ -494,7 +522,7 @@ def _(cli_error, mode, start):
             print(f"error: {_error}", file=sys.stderr)
             sys.exit(2)
         if "json" in dict(mo.cli_args()):
-            print(json.dumps(_view.table.to_dicts(), default=str))
+            print(table_json(_view))
         else:
             print(script_report(_view))
     return

@@ -68,10 +68,14 @@ def _():
 @app.function
 def script_summary(path: str) -> str:
     """What `python notebooks/sweeps.py --dataset DIR` prints: the browser's summary table."""
+    from pipelines.summarize import incomplete_note
+
     ds = views.open_dataset(path)
     rows = ds.points.select(pl.len()).collect().item()
+    note = incomplete_note(ds.manifest, rows)
+    title = f"{path}: {rows:,} design points" + (f" ({note})" if note else "")
     with pl.Config(tbl_rows=-1, tbl_cols=-1, tbl_width_chars=200):
-        return f"{path}: {rows:,} design points\n{views.sweep_summary(ds.points)}"
+        return f"{title}\n{views.sweep_summary(ds.points)}"
 
 
 @app.cell

@@ -548,7 +548,7 @@ MODEL_COLORS = {"domain": MODEL_DOMAIN, "range": ["#1f77b4", "#9e9e9e"]}
 MACH_AXIS = {"domain": [0.5, 0.95]}
 SELECTION = "pick"  # click an operating point (MRC, LRC, ECON…) to highlight its table row
 DRAG_COMPONENTS = ("parasitic", "induced", "wave")
-FORCES = {"thrust_available_lb": "thrust available (MCT)", "drag_lb": "drag"}
+FORCES = ("thrust_available_lb", "drag_lb")  # the thrust chart's two lines
 CHART_SIZE = {"width": 430, "height": 260}
 
 # name → columns of the chart datasets (text columns first; the rest are numbers)
@@ -707,7 +707,7 @@ def _chart_vs_mach(name: str, field: str, title: str) -> dict:
         },
     }
     return {
-        "title": f"{title} against Mach (click a point)",
+        "title": f"{title} against Mach",
         **CHART_SIZE,
         "layer": [lines, _MMO_LAYER, dots, labels],
     }
@@ -749,9 +749,10 @@ def _chart_drag(model: str) -> dict:
     }
 
 
-def _chart_thrust(model: str) -> dict:
+def _chart_thrust(model: str, rating: str = "mct") -> dict:
+    names = dict(zip(FORCES, (f"thrust available ({rating.upper()})", "drag"), strict=True))
     label = " : ".join(
-        f"datum.force == {json.dumps(k)} ? {json.dumps(v)}" for k, v in FORCES.items()
+        f"datum.force == {json.dumps(k)} ? {json.dumps(v)}" for k, v in names.items()
     )
     lines = {
         **_source(
@@ -775,7 +776,7 @@ def _chart_thrust(model: str) -> dict:
     }
     top = _operating_dots("top", _q("mach"), _q("drag_lb"), 90, _tip("drag_lb", "drag lb", ",.0f"))
     return {
-        "title": f"Thrust available (MCT) and drag ({model})",
+        "title": f"Thrust available ({rating.upper()}) and drag ({model})",
         **CHART_SIZE,
         "layer": [lines, _MMO_LAYER, top],
     }
@@ -818,14 +819,14 @@ def _chart_econ(unit: str = "boeing") -> dict:
 
 
 @functools.cache
-def _charts(model: str, unit: str = "boeing") -> dict[str, dict]:
-    """The five chart structures (no data) for the current wave-drag model and cost-index
-    unit."""
+def _charts(model: str, unit: str = "boeing", rating: str = "mct") -> dict[str, dict]:
+    """The five chart structures (no data) for the current wave-drag model, cost-index unit
+    and thrust rating."""
     return {
         "sar": _chart_vs_mach("sar", "sar_nm_per_1000lb", "SAR nm/1000 lb"),
         "range": _chart_vs_mach("range", "range_nm", "range nm"),
         "drag": _chart_drag(model),
-        "thrust": _chart_thrust(model),
+        "thrust": _chart_thrust(model, rating),
         "econ": _chart_econ(unit),
     }
 
@@ -845,8 +846,9 @@ def _current_model(view: CruiseView) -> str:
 
 
 def _view_charts(view: CruiseView) -> dict[str, dict]:
-    """The chart structures of a view: its wave-drag model and cost-index unit."""
-    return _charts(_current_model(view), view.inputs.get("cost_index_unit", "boeing"))
+    """The chart structures of a view: its wave-drag model, cost-index unit and rating."""
+    unit = view.inputs.get("cost_index_unit", "boeing")
+    return _charts(_current_model(view), unit, view.inputs.get("rating", "mct"))
 
 
 def markers(view: CruiseView) -> pl.DataFrame:
@@ -930,6 +932,11 @@ def cruise_specs(view: CruiseView) -> dict[str, dict]:
     return {name: _single(name, chart, datasets) for name, chart in charts.items()}
 
 
+def _clickable(chart: dict) -> dict:
+    """A chart whose operating points select table rows (the explorer's, not a static file's)."""
+    return {**chart, "title": chart["title"] + " (click a point)"}
+
+
 def explorer_spec(view: CruiseView) -> dict:
     """The five charts in one Vega-Lite spec (two per row) sharing its datasets: the explorer
     sends the Mach curve once, and a click on an operating point in either the SAR or the
@@ -940,7 +947,10 @@ def explorer_spec(view: CruiseView) -> dict:
         "datasets": chart_datasets(view),
         "params": [_selection(["sar_points", "range_points"])],
         "vconcat": [
-            {"hconcat": [charts["sar"], charts["range"]], "resolve": _INDEPENDENT},
+            {
+                "hconcat": [_clickable(charts["sar"]), _clickable(charts["range"])],
+                "resolve": _INDEPENDENT,
+            },
             {"hconcat": [charts["drag"], charts["thrust"]], "resolve": _INDEPENDENT},
             charts["econ"],
         ],
@@ -1170,7 +1180,10 @@ def filter_frame(frame: pl.LazyFrame, selection: dict) -> pl.LazyFrame:
 
 
 def pinned_values(ds: SweepDataset, free: tuple[str, ...]) -> dict:
-    """For every axis not in `free`, one value: the reference's when swept, else the first."""
+    """For every axis not in `free`, one value: the reference's when swept, else the first.
+    `engine` and `bpr` name the same choice (bpr is the engine's), so freeing one frees both."""
+    if {"engine", "bpr"} & set(free):
+        free = (*free, "engine", "bpr")
     pinned = {}
     for axis in ds.axes():
         if axis in free:

@@ -169,6 +169,11 @@ class Spec:
         }
 
 
+def _lower(value):
+    """Choices ignore case, as on the command line ("TOGA", "Airbus"); other values as given."""
+    return value.lower() if isinstance(value, str) else value
+
+
 def load_spec(path) -> Spec:
     """Read and validate a spec file (SpecError on any problem, before anything is computed)."""
     path = Path(path)
@@ -401,12 +406,12 @@ def spec_from_dict(data: dict, source: str = "<spec>", base_dir=None) -> Spec:
             check_range("cost_index", np.array(cost_index), 0.0, COST_INDEX_MAX)
         except ValueError as error:
             raise SpecError(f"{src}: axes.{error}") from None
-    unit = fixed_in.pop("cost_index_unit", "boeing")
+    unit = _lower(fixed_in.pop("cost_index_unit", "boeing"))
     if unit not in COST_INDEX_UNITS:
         raise SpecError(
             f"{src}: fixed.cost_index_unit = {unit!r} is not one of: {', '.join(COST_INDEX_UNITS)}"
         )
-    rating = fixed_in.pop("rating", "mct")
+    rating = _lower(fixed_in.pop("rating", "mct"))
     if rating not in RATINGS:
         raise SpecError(
             f"{src}: fixed.rating = {rating!r} is not one of: {', '.join(sorted(RATINGS))}"

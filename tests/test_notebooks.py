@@ -48,6 +48,8 @@ def test_cli_inputs_parse_and_reject():
         explorer.cli_inputs({"sweep-deg": "nan"})
     with pytest.raises(ValueError, match="--weight-lb needs a value"):
         explorer.cli_inputs({"weight-lb": ""})
+    # marimo splits `--isa-dev-c -10` into {"isa-dev-c": "", "10": ""}
+    assert explorer.cli_inputs({"isa-dev-c": "", "10": "", "weight-lb": 3.8e5})["isa_dev_c"] == -10
     engine_out = explorer.cli_inputs({"engines-operating": 1, "rating": "TOGA"})
     assert engine_out["engines_operating"] == 1 and engine_out["rating"] == "toga"
     with pytest.raises(ValueError, match="--engines-operating = 1.5 is not a whole number"):
@@ -200,3 +202,13 @@ def test_sweep_browser_script_mode_prints_the_summary(tmp_path):
     assert "points" in done.stdout and "wave_drag" in done.stdout  # the subset has no flags
     missing = run(script)
     assert missing.returncode == 2 and missing.stderr.startswith("error: give --dataset DIR")
+
+
+def test_script_json_is_strict():
+    """`--json` writes null for a missing number (NaN is not JSON), as `mrc point --json`."""
+    from pipelines import report
+
+    view = report.compute_view({"wave_drag": False})
+    rows = json.loads(explorer.table_json(view), parse_constant=pytest.fail)
+    max_level = next(row for row in rows if row["point_id"] == "max_level")
+    assert max_level["mach"] is None and max_level["converged"] is False

@@ -231,6 +231,15 @@ def test_sweep_report_of_an_incomplete_sweep(sweep_dir, tmp_path):
     warning = page.split("<h1>Cruise sweep report</h1>", 1)[1].split("</p>", 1)[0]
     assert "id='incomplete'" in warning and "Sweep not complete" in warning
     assert f"{left:,} of 96 design points" in warning
+    browser = subprocess.run(
+        [sys.executable, "notebooks/sweeps.py", "--dataset", str(partial)],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        cwd=Path(__file__).resolve().parent.parent,
+    )
+    assert browser.returncode == 0, browser.stderr
+    assert f"{left:,} design points (sweep not complete" in browser.stdout.splitlines()[0]
 
 
 def make_subset_sweep(folder: Path, columns: list[str]) -> Path:
@@ -377,3 +386,24 @@ def test_view_curve_leaves_out_machs_below_the_polar():
     assert slow.height > 0 and slow["cd"].null_count() == slow.height
     assert (curve["mach_dd"].drop_nulls() > 0).all() and curve["cd"].drop_nulls().len() > 0
     json.dumps(report.cruise_specs(view), allow_nan=False)
+
+
+def test_bpr_variation_frees_the_engine(sweep_dir):
+    """The BPR chart (Figure 13) varies the engine: pinning `engine` kept one BPR only."""
+    ds = report.open_dataset(sweep_dir)
+    fixed = report.pinned_values(ds, ("bpr", "wave_drag"))
+    assert "engine" not in fixed and "bpr" not in fixed and "altitude_ft" in fixed
+    sub = report.filter_frame(ds.points, {k: [v] for k, v in fixed.items()})
+    assert sorted(sub.select("bpr").unique().collect()["bpr"]) == [4.9, 10.0]
+    assert "bpr" not in report.pinned_values(ds, ("engine",))
+
+
+def test_chart_titles_name_the_rating_and_click_only_where_it_works():
+    toga = report.cruise_specs(report.compute_view({"rating": "toga"}))
+    assert toga["thrust"]["title"].startswith("Thrust available (TOGA) and drag")
+    assert "thrust available (TOGA)" in json.dumps(toga["thrust"])
+    assert "click" not in toga["sar"]["title"]  # `mrc report` is a static file
+    explorer = report.explorer_spec(report.compute_view({}))
+    titles = [chart["title"] for chart in explorer["vconcat"][0]["hconcat"]]
+    assert all(title.endswith("(click a point)") for title in titles)
+    assert "(MCT)" in explorer["vconcat"][1]["hconcat"][1]["title"]

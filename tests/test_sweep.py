@@ -393,6 +393,9 @@ def test_any_axis_may_be_fixed_as_one_value(tmp_path):
     )
     assert fixed.cost_index == axes.cost_index == (50.0,)
     assert fixed.axes == axes.axes
+    upper = "[fixed]\nrating = 'TOGA'\ncost_index_unit = 'Airbus'\n"
+    shouted = load_spec(write_spec(tmp_path, upper, "u.toml"))
+    assert (shouted.rating, shouted.cost_index_unit) == ("toga", "airbus")  # case ignored
 
 
 def test_fixed_rating_sets_the_thrust_of_every_point(tmp_path):
