@@ -135,7 +135,8 @@ def describe(args, result) -> str:
     cond = result.conditions
     wave = "with" if not args.no_wave_drag else "without"
     return (
-        f"{cond.aircraft.name} / {cond.engine.name.upper()} x{cond.engines_operating}, "
+        f"{cond.aircraft.name} / {cond.engine.name.upper()} x{cond.engines_operating} "
+        f"{args.rating.upper()}, "
         f"{args.altitude_ft:,.0f} ft ISA{args.isa_dev_c:+g} C, {args.weight_lb:,.0f} lb, "
         f"fuel law ({args.fuel_law}), {wave} wave drag"
         + (

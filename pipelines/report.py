@@ -35,7 +35,7 @@ from mrc_core.cruise import (
     resolve_backend,
     solve_speeds,
 )
-from mrc_core.validation import check_choice
+from mrc_core.validation import check_choice, format_number
 
 DEFAULT_INPUTS = {
     "aircraft": "reference",
@@ -1002,10 +1002,23 @@ def _charts_block(charts: dict) -> str:
     return '<div class="charts">' + "".join(parts) + "</div>"
 
 
+def _input_text(value) -> str:
+    """An input as a reader writes it: 'default', 'yes'/'no', 33,000, '0, 50, 100'."""
+    if value is None:
+        return "default"
+    if isinstance(value, bool | np.bool_):
+        return "yes" if value else "no"
+    if isinstance(value, list | tuple):
+        return ", ".join(_input_text(v) for v in value)
+    if isinstance(value, float | int):
+        return format_number(float(value))
+    return str(value)
+
+
 def _inputs_table(inputs: dict) -> str:
     rows = "".join(
         f"<tr><th scope='row'>{html.escape(k)}</th><td data-field='{html.escape(k)}'>"
-        f"{html.escape('default' if v is None else str(v))}</td></tr>"
+        f"{html.escape(_input_text(v))}</td></tr>"
         for k, v in inputs.items()
     )
     return f'<table class="mrc-table" id="inputs"><tbody>{rows}</tbody></table>'
@@ -1216,6 +1229,9 @@ def best_designs(frame: pl.LazyFrame, n: int = 10, by: str = "mrc_range_nm") -> 
     return frame.filter(kept).sort([by, "point_id"], descending=[True, False]).head(n).collect()
 
 
+_THOUSANDS = alt.Axis(format=",")  # axis labels 250,000, not 250000 (4.9 stays 4.9)
+
+
 def heatmap_chart(frame: pl.LazyFrame, x="altitude_ft", y="weight_lb", value="mrc_range_nm"):
     """`value` (mean) over x × y; None where the dataset has no `value` column."""
     if value is None or not has_columns(frame, x, y, value):
@@ -1225,8 +1241,8 @@ def heatmap_chart(frame: pl.LazyFrame, x="altitude_ft", y="weight_lb", value="mr
         alt.Chart(data)
         .mark_rect()
         .encode(
-            x=alt.X(f"{x}:O", title=x),
-            y=alt.Y(f"{y}:O", title=y, sort="descending"),
+            x=alt.X(f"{x}:O", title=x, axis=_THOUSANDS),
+            y=alt.Y(f"{y}:O", title=y, sort="descending", axis=_THOUSANDS),
             color=alt.Color(f"{value}:Q", title=value, scale=alt.Scale(scheme="viridis")),
             tooltip=[f"{x}:O", f"{y}:O", alt.Tooltip(f"{value}:Q", format=",.4g")],
         )
@@ -1260,7 +1276,7 @@ def variation_chart(frame: pl.LazyFrame, axis: str):
     )
     formats = {"mrc_mach": ".4f", "mrc_range_nm": ",.0f"}
     base = alt.Chart(data).encode(
-        x=alt.X(f"{axis}:Q", title=axis, scale=alt.Scale(zero=False)),
+        x=alt.X(f"{axis}:Q", title=axis, scale=alt.Scale(zero=False), axis=_THOUSANDS),
         color=alt.Color("model:N", scale=MODEL_COLORS, title=None),
         tooltip=[f"{axis}:Q", "model:N"]
         + [alt.Tooltip(f"{column}:Q", format=formats[column]) for column, _, _ in lines],
@@ -1299,7 +1315,7 @@ def drag_breakdown_chart(frame: pl.LazyFrame, axis: str):
         alt.Chart(data)
         .mark_bar()
         .encode(
-            x=alt.X(f"{axis}:O", title=axis),
+            x=alt.X(f"{axis}:O", title=axis, axis=_THOUSANDS),
             y=alt.Y("counts:Q", stack="zero", title="MRC drag counts"),
             color=alt.Color("component:N", sort=["parasitic", "induced", "wave"]),
             tooltip=[f"{axis}:O", "component:N", alt.Tooltip("counts:Q", format=".1f")],

@@ -116,12 +116,16 @@ def best_designs(
 
 
 def _format(value) -> str:
+    """Whole numbers without decimals (41,000; 30), others to 0.1 above 1,000, to two decimals
+    above 10 (52.83, 61.70: a SAR) and to 4 significant digits below (bpr 4.9, M 0.8764)."""
     if value is None:
         return "—"
     if isinstance(value, float):
+        if value.is_integer():
+            return f"{value:,.0f}"
         if abs(value) >= 1000:
             return f"{value:,.1f}"
-        return f"{value:.4g}"
+        return f"{value:.2f}" if abs(value) >= 10 else f"{value:.4g}"
     return str(value)
 
 

@@ -48,7 +48,7 @@ def test_point_json_equals_api(run_mrc):
 def test_point_table_default_reference_case(run_mrc):
     out = run_mrc("point", "--cost-index", "100", check=True)
     lines = out.stdout.splitlines()
-    assert "reference / HBPR x2, 33,000 ft" in lines[0]
+    assert "reference / HBPR x2 MCT, 33,000 ft" in lines[0]
     labels = [line.split()[0] for line in lines[3:]]
     assert labels == ["MRC", "LRC", "ECON", "M_MD", "max"]
     assert "0.7779" in lines[3]

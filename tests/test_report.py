@@ -75,6 +75,9 @@ def test_point_report_tables_match_cruise_points(tmp_path):
     assert float(rows["econ_50"]["mach"]) == pytest.approx(expected["econ"]["mach"], rel=1e-12)
     assert float(rows["lrc"]["range_nm"]) == pytest.approx(expected["lrc"]["range_nm"], rel=1e-12)
     assert page.count("<svg") >= 5
+    inputs = dict(re.findall(r"<td data-field='([^']*)'>([^<]*)</td>", page))
+    assert inputs["weight_lb"] == "350,000" and inputs["cost_index"] == "0, 50, 100"
+    assert inputs["wave_drag"] == "yes" and inputs["engine"] == "default"
     assert "<script" not in page and "http://" not in page.replace("http://www.w3.org", "")
 
 
@@ -210,6 +213,8 @@ def test_sweep_report_numbers_are_fixed_point_with_units(sweep_dir):
     assert "<th>MRC SAR nm/1000 lb</th>" in page
     assert "<thead><tr><th>axis</th><th>values</th>" in page
     assert "29,000; 33,000; 37,000" in page
+    svg_labels = re.findall(r"<text[^>]*>([^<]*)</text>", page)
+    assert "350,000" in svg_labels and "350000" not in svg_labels  # chart axes too
 
 
 def test_sweep_report_of_an_incomplete_sweep(sweep_dir, tmp_path):

@@ -317,6 +317,15 @@ def test_summarize_best_designs(small_sweep, capsys):
     assert "did you mean 'engine'" in capsys.readouterr().err
     assert pipeline_main(["summarize", str(out), "--point", "lrc", "--feasible"]) == 0
     assert "best LRC designs" in capsys.readouterr().out
+    from pipelines.summarize import _format  # whole numbers plainly; SARs to two decimals
+
+    assert [_format(v) for v in (41000.0, 30.0, 4.9, 61.7, 0.87641)] == [
+        "41,000",
+        "30",
+        "4.9",
+        "61.70",
+        "0.8764",
+    ]
 
 
 @pytest.mark.parametrize(
