@@ -144,7 +144,10 @@ def _(ds):
     axis_ui = mo.ui.dropdown(_numeric, value=_numeric[0], label="variation axis")
     mo.vstack(
         [
-            mo.md("**Filter** (empty = all values)"),
+            mo.md(
+                "**Filter** (empty = all values; the charts average over every axis left "
+                "with more than one value, the variation plots apart from wave drag)"
+            ),
             mo.hstack(list(filters.elements.values()), wrap=True),
             mo.hstack([x_ui, y_ui, value_ui, axis_ui], wrap=True),
         ]

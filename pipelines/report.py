@@ -1246,7 +1246,7 @@ def heatmap_chart(frame: pl.LazyFrame, x="altitude_ft", y="weight_lb", value="mr
             color=alt.Color(f"{value}:Q", title=value, scale=alt.Scale(scheme="viridis")),
             tooltip=[f"{x}:O", f"{y}:O", alt.Tooltip(f"{value}:Q", format=",.4g")],
         )
-        .properties(title=f"{value} over {x} × {y}", width=380, height=260)
+        .properties(title=f"mean {value} over {x} × {y}", width=380, height=260)
     )
 
 
