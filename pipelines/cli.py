@@ -6,6 +6,7 @@ subcommands alone (same error handling: `error: <message>` on stderr, exit statu
 
 import argparse
 import sys
+from contextlib import nullcontext
 
 from mrc_core.cruise import BACKENDS
 
@@ -18,6 +19,13 @@ def _positive_int(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"{value} must be at least 1")
     return value
+
+
+def _quiet_interrupt():
+    """Ctrl-C during a Dask sweep: one line, as in-process (see `pipelines.workers`)."""
+    from .workers import quiet_interrupt
+
+    return quiet_interrupt()
 
 
 def run_sweep_command(args) -> int:
@@ -34,16 +42,17 @@ def run_sweep_command(args) -> int:
     from .sweep import run_sweep
 
     try:
-        run_sweep(
-            args.spec,
-            args.out,
-            workers=args.workers,
-            scheduler=args.scheduler,
-            chunk_size=args.chunk_size,
-            backend=args.backend,
-            force=args.force,
-            quiet=args.quiet,
-        )
+        with nullcontext() if in_process else _quiet_interrupt():
+            run_sweep(
+                args.spec,
+                args.out,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                chunk_size=args.chunk_size,
+                backend=args.backend,
+                force=args.force,
+                quiet=args.quiet,
+            )
     except ValueError:
         raise  # bad input: `error: ...`, exit status 2
     except Exception as error:  # noqa: BLE001 - a failed run is reported, not a traceback

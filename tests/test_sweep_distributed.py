@@ -65,6 +65,73 @@ def test_sigkill_then_resume_gives_the_same_dataset(reference, tmp_path):
     assert_same_dataset(out, expected)
 
 
+def _session_processes(sid: int) -> list[int]:
+    """The live processes of session `sid` (zombies awaiting their reaping aside)."""
+    import psutil
+
+    alive = []
+    for process in psutil.process_iter(["status"]):
+        if process.info["status"] == psutil.STATUS_ZOMBIE:
+            continue
+        try:
+            if os.getsid(process.pid) == sid:
+                alive.append(process.pid)
+        except OSError:  # gone meanwhile
+            continue
+    return alive
+
+
+def test_ctrl_c_with_workers_prints_one_line_and_resumes(reference, tmp_path):
+    """Ctrl-C in a terminal sends SIGINT to the sweep's whole process group, its forkserver and
+    Dask workers included. Only the driver reports it, as in-process ("interrupted", status
+    130): no worker traceback, no distributed log line, no process left; rerunning resumes."""
+    spec, expected = reference
+    out = tmp_path / "out"
+    args = [sys.executable, "-m", "pipelines.cli", "sweep", str(spec), "--out", str(out)]
+    args += ["--workers", "2", "--chunk-size", str(CHUNK), "--backend", "numpy"]
+    # the sweep gets Python's KeyboardInterrupt handler even where the tests run with SIGINT
+    # ignored (a background job of a non-interactive shell): exec resets a handled signal
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        proc = subprocess.Popen(
+            args,
+            cwd=REPO,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,
+        )
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    try:
+        deadline = time.time() + 120
+        while _committed(out) < 1 and time.time() < deadline and proc.poll() is None:
+            time.sleep(0.01)
+        assert proc.poll() is None, f"the sweep ended before Ctrl-C: {proc.stderr.read()}"
+        os.killpg(proc.pid, signal.SIGINT)
+        _, stderr = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr
+    lines = stderr.splitlines()
+    assert len(lines) <= 2 and lines[-1] == "interrupted", stderr  # after the "sweep: ..." line
+    interrupted_at = _committed(out)
+    assert 1 <= interrupted_at < N_CHUNKS, "the run was not interrupted part-way"
+    deadline = time.time() + 10
+    while _session_processes(proc.pid) and time.time() < deadline:
+        time.sleep(0.1)
+    assert _session_processes(proc.pid) == [], "processes of the sweep outlived it"
+    done = subprocess.run(args, cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "complete"
+    assert manifest["timing"]["runs"][-1]["chunks_skipped"] >= interrupted_at
+    assert_same_dataset(out, expected)
+
+
 def _local_cluster():
     from distributed import LocalCluster
 
