@@ -549,10 +549,12 @@ def _max_level_behind_md(p: Params, wave, thrust_terms, roots: dict[str, Root]) 
 
     The thrust of eq 24 falls with speed, so the greatest excess thrust lies below M_MD; near a
     ceiling (one engine out, say) level flight may then exist only below M_MD, where the
-    [M_MD, M_HI] bracket of `solve_max_level` cannot see it. For those points: scan
-    BEHIND_MD_GRID·M_MD for the greatest excess thrust, refine its peak by bisection on the
-    slope, and where the peak is positive solve τ − R = 0 between the peak and M_MD — the
-    fastest level-flight Mach. Where the peak is not positive there is no level flight at all.
+    [M_MD, M_HI] bracket of `solve_max_level` cannot see it. Candidates are the points without
+    a max level whose excess thrust at M_MD is negative but could turn positive below it: the
+    drag is least at M_MD, so the excess below it gains at most the thrust's gain. For those:
+    scan BEHIND_MD_GRID·M_MD, place the peak by a parabola through the best three grid points,
+    and where the excess there is positive solve τ − R = 0 between it and M_MD — the fastest
+    level-flight Mach. Elsewhere there is no level flight at all.
     """
     md, level = roots["md"], roots["max_level"]
     unsolved = md.converged & ~level.converged
@@ -564,26 +566,54 @@ def _max_level_behind_md(p: Params, wave, thrust_terms, roots: dict[str, Root]) 
     sub_thrust = tuple(_points(v, shape, unsolved) for v in thrust_terms)
     mach_md = md.mach[unsolved]
     margin_md, _ = excess_thrust_residual(mach_md, sub, sub_wave, sub_thrust)
-    grid = BEHIND_MD_GRID[:, None] * mach_md
-    excess, _ = excess_thrust_residual(grid, sub, sub_wave, sub_thrust)
-    best = np.argmax(excess, axis=0)
-    columns = np.arange(mach_md.size)
-    lo = grid[np.maximum(best - 1, 0), columns]
-    hi = grid[np.minimum(best + 1, grid.shape[0] - 1), columns]
-    for _ in range(60):  # bisection on the slope of the excess thrust: its peak
-        mid = 0.5 * (lo + hi)
-        _, slope = excess_thrust_residual(mid, sub, sub_wave, sub_thrust)
-        lo, hi = np.where(slope > 0.0, mid, lo), np.where(slope > 0.0, hi, mid)
-    peak = 0.5 * (lo + hi)
-    peak_excess, _ = excess_thrust_residual(peak, sub, sub_wave, sub_thrust)
-    behind = (margin_md < 0.0) & (peak_excess > 0.0)
-    found = newton_bracketed(
-        excess_thrust_residual, sub, sub_wave, sub_thrust, peak, mach_md, mach_md, behind
+    gain = _thrust_gain_below(mach_md, sub_thrust)
+    candidate = (margin_md < 0.0) & (margin_md + gain > 0.0)
+    if not candidate.any():
+        return level
+    sub, sub_wave, sub_thrust, mach_md = (
+        Params(*(_points(v, mach_md.shape, candidate) for v in sub)),
+        _points(sub_wave, mach_md.shape, candidate),
+        tuple(_points(v, mach_md.shape, candidate) for v in sub_thrust),
+        mach_md[candidate],
     )
+    peak = _excess_peak(mach_md, sub, sub_wave, sub_thrust)
+    peak_excess, _ = excess_thrust_residual(peak, sub, sub_wave, sub_thrust)
+    found = newton_bracketed(
+        excess_thrust_residual, sub, sub_wave, sub_thrust, peak, mach_md, mach_md, peak_excess > 0.0
+    )
+    where = np.flatnonzero(unsolved)[candidate]  # the candidates' flat indices
     mach, converged, iterations = (np.array(a) for a in level)  # copies, 0-d for one point
-    mach[unsolved], converged[unsolved] = found.mach, found.converged
-    iterations[unsolved] += found.iterations
+    for array, values in ((mach, found.mach), (converged, found.converged)):
+        array.reshape(-1)[where] = values
+    iterations.reshape(-1)[where] += found.iterations
     return Root(mach, converged, iterations)
+
+
+def _thrust_gain_below(mach_md, thrust_terms):
+    """The most τ (eq 24) rises from M_MD over BEHIND_MD_GRID·M_MD: τ is a parabola in M, so at
+    the scan's low end or at its vertex (where inside)."""
+    t0, d1, d2 = thrust_terms
+    low = BEHIND_MD_GRID[0] * mach_md
+    vertex = np.where(d2 > 0.0, -d1 / (2.0 * np.where(d2 > 0.0, d2, 1.0)), low)
+    machs = (low, np.clip(vertex, low, mach_md))
+    tau = [t0 * (1.0 + (d1 + d2 * m) * m) for m in (*machs, mach_md)]
+    return np.maximum(np.maximum(tau[0], tau[1]) - tau[2], 0.0)
+
+
+def _excess_peak(mach_md, p, wave, thrust_terms):
+    """The Mach of the greatest excess thrust over BEHIND_MD_GRID·M_MD: the vertex of the
+    parabola through the best grid point and its neighbours (the grid's end, at an end)."""
+    grid = BEHIND_MD_GRID[:, None] * mach_md
+    excess, _ = excess_thrust_residual(grid, p, wave, thrust_terms)
+    best = np.clip(np.argmax(excess, axis=0), 1, grid.shape[0] - 2)
+    columns = np.arange(mach_md.size)
+    f0, f1, f2 = (excess[best + k, columns] for k in (-1, 0, 1))
+    h = (BEHIND_MD_GRID[1] - BEHIND_MD_GRID[0]) * mach_md
+    curvature = f0 - 2.0 * f1 + f2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        offset = np.where(curvature < 0.0, 0.5 * h * (f0 - f2) / curvature, 0.0)
+    vertex = grid[best, columns] + np.clip(offset, -h, h)
+    return np.where(np.argmax(excess, axis=0) == grid.shape[0] - 1, mach_md, vertex)
 
 
 def _points(value, shape, mask):
