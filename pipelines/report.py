@@ -1544,10 +1544,10 @@ def sweep_report_html(path: str | Path, top: int = 15, diag_rows: int = 50) -> s
         econ = ds.econ.filter(pl.col("point_id") == best_id).sort("cost_index").collect()
         labels = [f"CI {format_value(c, '{:g}')}" for c in econ["cost_index"]]
         econ = econ.with_columns(point=pl.Series(labels, dtype=pl.String))
+        # the point table's names, so that its status column (not converged, above M_MO…) shows
+        econ = econ.rename({c: c[5:] for c in econ.columns if c.startswith("econ_")})
         unit = ds.manifest.get("spec", {}).get("resolved", {}).get("cost_index_unit")
-        cols = tuple(
-            (f"econ_{f}", h, p) for f, h, p in POINT_COLUMNS if f"econ_{f}" in econ.columns
-        )
+        cols = tuple(column for column in POINT_COLUMNS if column[0] in econ.columns)
         body += [
             "<h2>ECON of the best design</h2>",
             html_table(

@@ -194,6 +194,13 @@ def test_sweep_report_best_designs_equal_dataset(sweep_dir, tmp_path):
     assert page.count("<svg") >= 6
     econ = cells(page, "econ")
     assert set(econ) == {"CI 0", "CI 50", "CI 100"}
+    best_econ = pl.read_parquet(sweep_dir / "econ" / "**" / "*.parquet", hive_partitioning=True)
+    best_econ = best_econ.filter(pl.col("point_id") == top["point_id"][0]).sort("cost_index")
+    assert [float(econ[f"CI {c:g}"]["mach"]) for c in best_econ["cost_index"]] == pytest.approx(
+        best_econ["econ_mach"].fill_null(float("nan")).to_list(), rel=1e-12, nan_ok=True
+    )
+    econ_table = page.split('id="econ"', 1)[1].split("</table>", 1)[0]
+    assert "<th>status</th>" in econ_table  # why a row has no numbers
     assert "id='incomplete'" not in page  # a complete sweep says nothing about it
 
 
