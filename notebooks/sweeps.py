@@ -138,6 +138,7 @@ def _(ds):
     )
     _numeric = [a for a in ds.axes() if a not in ("engine", "fuel_law", "wave_drag")]
     x_ui = mo.ui.dropdown(_numeric, value=_numeric[0], label="heat map x")
+    # the heat map needs two different axes (x = y draws none)
     y_ui = mo.ui.dropdown(_numeric, value=_numeric[min(1, len(_numeric) - 1)], label="heat map y")
     _values = [c for c in VALUE_COLUMNS if c in ds.columns]  # the spec's `columns` kept these
     value_ui = mo.ui.dropdown(_values, value=_values[0] if _values else None, label="value")
@@ -159,6 +160,10 @@ def _(ds):
 def _(axis_ui, dataset_path, filters, value_ui, x_ui, y_ui):
     shown = browse(
         dataset_path, filters.value, x_ui.value, y_ui.value, value_ui.value, axis_ui.value
+    )
+    mo.stop(
+        shown["rows"] == 0,
+        mo.md("**No design point matches the filter**: widen it (an empty filter is all values)."),
     )
     _charts = [shown[k] for k in ("heatmap", "variation", "drag") if shown[k] is not None]
     _missing = mo.md("*(not in this dataset: the spec's `columns` left it out)*")

@@ -520,7 +520,8 @@ def html_table(
 
 
 TABLE_CSS = """
-.mrc-table{border-collapse:collapse;font:13px/1.35 system-ui,sans-serif;margin:.4em 0 1.2em}
+.mrc-table{border-collapse:collapse;font:13px/1.35 system-ui,sans-serif;margin:.4em 0 1.2em;
+  display:block;max-width:100%;overflow-x:auto}
 .mrc-table caption{text-align:left;font-weight:600;padding:.2em 0}
 .mrc-table th,.mrc-table td{border-bottom:1px solid #ddd;padding:.2em .55em;text-align:right;
   white-space:nowrap}
@@ -675,7 +676,13 @@ def _chart_vs_mach(name: str, field: str, title: str) -> dict:
     dots = {
         "name": f"{name}_points",  # the view the selection listens to
         **_source("markers"),
-        "mark": {"type": "point", "filled": True, "color": "black", "cursor": "pointer"},
+        "mark": {
+            "type": "point",
+            "filled": True,
+            "color": "black",
+            "cursor": "pointer",
+            "clip": True,
+        },
         "encoding": {
             "x": _q("mach"),
             "y": _q(field),
@@ -686,12 +693,12 @@ def _chart_vs_mach(name: str, field: str, title: str) -> dict:
     }
     labels = {
         **_source("markers"),
-        "mark": {"type": "text", "align": "left", "dx": 6, "dy": -8, "fontSize": 11},
+        "mark": {"type": "text", "align": "left", "dx": 6, "dy": -8, "fontSize": 11, "clip": True},
         "encoding": {"x": _q("mach"), "y": _q(field), "text": _n("point"), "tooltip": _POINT_TIPS},
     }
     lines = {
         **_source("curve"),
-        "mark": {"type": "line"},
+        "mark": {"type": "line", "clip": True},
         "encoding": {
             "x": _MACH_X,
             "y": y,
@@ -723,7 +730,7 @@ def _chart_drag(model: str) -> dict:
                 {"calculate": f"indexof({json.dumps(order)}, datum.component)", "as": "rank"},
             ),
         ),
-        "mark": {"type": "area", "opacity": 0.85},
+        "mark": {"type": "area", "opacity": 0.85, "clip": True},
         "encoding": {
             "x": _MACH_X,
             "y": _q("counts", stack="zero", title="drag counts (C_D × 10⁴)"),
@@ -762,7 +769,7 @@ def _chart_thrust(model: str, rating: str = "mct") -> dict:
                 {"calculate": label + " : datum.force", "as": "force"},
             ),
         ),
-        "mark": {"type": "line"},
+        "mark": {"type": "line", "clip": True},
         "encoding": {
             "x": _MACH_X,
             "y": _q("lb", title="lb", scale={"zero": False}),
@@ -787,7 +794,7 @@ def _operating_dots(source: str, x: dict, y: dict, size: int, value_tip: dict) -
     and `value_tip`."""
     return {
         **_source(source),
-        "mark": {"type": "point", "filled": True, "size": size, "color": "black"},
+        "mark": {"type": "point", "filled": True, "size": size, "color": "black", "clip": True},
         "encoding": {
             "x": x,
             "y": y,
@@ -1229,12 +1236,13 @@ def best_designs(frame: pl.LazyFrame, n: int = 10, by: str = "mrc_range_nm") -> 
     return frame.filter(kept).sort([by, "point_id"], descending=[True, False]).head(n).collect()
 
 
-_THOUSANDS = alt.Axis(format=",")  # axis labels 250,000, not 250000 (4.9 stays 4.9)
+# axis labels 250,000, not 250000 or 2.5e+5 (4.9 stays 4.9: "~" trims trailing zeros)
+_THOUSANDS = alt.Axis(format=",~f")
 
 
 def heatmap_chart(frame: pl.LazyFrame, x="altitude_ft", y="weight_lb", value="mrc_range_nm"):
-    """`value` (mean) over x × y; None where the dataset has no `value` column."""
-    if value is None or not has_columns(frame, x, y, value):
+    """`value` (mean) over x × y; None where the dataset has no `value` column, or x is y."""
+    if value is None or x == y or not has_columns(frame, x, y, value):
         return None
     data = frame.group_by(x, y).agg(pl.col(value).mean()).collect()
     return (

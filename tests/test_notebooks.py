@@ -170,6 +170,8 @@ def test_sweep_browser_on_a_column_subset(tmp_path):
     assert shown["summary"]["points"].sum() == 16
     nothing = sweeps.browse(folder, {}, "altitude_ft", "weight_lb", None, "sweep_deg")
     assert nothing["heatmap"] is None
+    same_axis = sweeps.browse(folder, {}, "altitude_ft", "altitude_ft", "mrc_mach", "sweep_deg")
+    assert same_axis["heatmap"] is None and same_axis["variation"] is not None  # no crash
 
 
 def test_sweep_browser_logic(tmp_path):

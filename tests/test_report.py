@@ -222,6 +222,7 @@ def test_sweep_report_numbers_are_fixed_point_with_units(sweep_dir):
     assert "29,000; 33,000; 37,000" in page
     svg_labels = re.findall(r"<text[^>]*>([^<]*)</text>", page)
     assert "350,000" in svg_labels and "350000" not in svg_labels  # chart axes too
+    assert not [label for label in svg_labels if re.search(r"\de[+-]\d", label)]  # no 2.4e+4
 
 
 def test_sweep_report_of_an_incomplete_sweep(sweep_dir, tmp_path):
