@@ -42,6 +42,8 @@ with app.setup:
         "json": str,
     }
     RATING_OPTIONS = {"MCT": "mct", "TOGA": "toga"}
+    # command-line choices checked on their own (the engine, against the airplane, later)
+    STRING_CHOICES = {"fuel-law": tuple(FUEL_LAW_OPTIONS.values()), "rating": ("mct", "toga")}
     # The controls' ranges (low, high, unit): a command-line value outside its control's range
     # is refused with a message, never clamped.
     CONTROL_RANGES = {
@@ -139,7 +141,11 @@ def cli_inputs(args: dict) -> dict:
         if kind is float and str(value).strip() == "":
             raise ValueError(f"--{key} needs a value (a negative one as --{key}=-5)")
         if kind is str:
-            inputs[key.replace("-", "_")] = str(value).strip().lower()
+            text = str(value).strip()
+            choices = STRING_CHOICES.get(key)
+            if choices and text.lower() not in choices:
+                raise ValueError(f"--{key} = {text!r} is not one of: {', '.join(choices)}")
+            inputs[key.replace("-", "_")] = text if key == "aircraft" else text.lower()
             continue
         try:
             number = float(value)
@@ -316,6 +322,12 @@ def _(aircraft_file, aircraft_ui):
 def _(aircraft_error, aircraft_file, aircraft_ui, airplane, start):
     _engines = sorted(airplane.engines)
     _engine = (start["engine"] or airplane.default_engine).lower()
+    _engine_error = (
+        None
+        if _engine in _engines
+        else f"engine = {start['engine']!r} is not one of this airplane's engines: "
+        + ", ".join(_engines)
+    )
     engine_ui = mo.ui.dropdown(
         _engines, value=_engine if _engine in _engines else airplane.default_engine, label="Engine"
     )
@@ -324,8 +336,8 @@ def _(aircraft_error, aircraft_file, aircraft_ui, airplane, start):
     altitude_ui = mo.ui.slider(
         _fl_low,
         _fl_high,
-        step=5,
-        value=round(start["altitude_ft"] / 500) * 5,
+        step=1,
+        value=round(start["altitude_ft"] / 100),
         label="Flight level",
         show_value=True,
         include_input=True,
@@ -398,7 +410,9 @@ def _(aircraft_error, aircraft_file, aircraft_ui, airplane, start):
                 mo.hstack([engines_ui, rating_ui], wrap=True),
                 mo.hstack([altitude_ui, weight_ui, area_ui, isa_ui, reserve_ui], wrap=True),
                 mo.hstack([sweep_ui, korn_ui, tc_ui, ci_ui], wrap=True),
-                mo.callout(aircraft_error, kind="danger") if aircraft_error else mo.md(""),
+                mo.callout(aircraft_error or _engine_error, kind="danger")
+                if aircraft_error or _engine_error
+                else mo.md(""),
             ]
         )
     )

@@ -52,6 +52,11 @@ def test_cli_inputs_parse_and_reject():
     assert explorer.cli_inputs({"isa-dev-c": "", "10": "", "weight-lb": 3.8e5})["isa_dev_c"] == -10
     engine_out = explorer.cli_inputs({"engines-operating": 1, "rating": "TOGA"})
     assert engine_out["engines_operating"] == 1 and engine_out["rating"] == "toga"
+    with pytest.raises(ValueError, match=r"--fuel-law = 'z' is not one of: a, b, c, d"):
+        explorer.cli_inputs({"fuel-law": "z"})  # the app showed law (d) without a word
+    with pytest.raises(ValueError, match=r"--rating = 'xyz' is not one of: mct, toga"):
+        explorer.cli_inputs({"rating": "xyz"})
+    assert explorer.cli_inputs({"aircraft": "/tmp/My.toml"})["aircraft"] == "/tmp/My.toml"
     with pytest.raises(ValueError, match="--engines-operating = 1.5 is not a whole number"):
         explorer.cli_inputs({"engines-operating": 1.5})
 
