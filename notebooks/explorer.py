@@ -320,6 +320,8 @@ def _(aircraft_file, aircraft_ui):
 
 @app.cell
 def _(aircraft_error, aircraft_file, aircraft_ui, airplane, start):
+    # The airplane's own controls: a new airplane (or a file) resets these to its values, and
+    # only these — the flight condition's controls below keep what the user set.
     _engines = sorted(airplane.engines)
     _engine = (start["engine"] or airplane.default_engine).lower()
     _engine_error = (
@@ -332,19 +334,6 @@ def _(aircraft_error, aircraft_file, aircraft_ui, airplane, start):
         _engines, value=_engine if _engine in _engines else airplane.default_engine, label="Engine"
     )
     _ranges = {key: (low, high) for key, (low, high, _) in CONTROL_RANGES.items()}
-    _fl_low, _fl_high = (round(ft / 100) for ft in _ranges["altitude-ft"])
-    altitude_ui = mo.ui.slider(
-        _fl_low,
-        _fl_high,
-        step=1,
-        value=round(start["altitude_ft"] / 100),
-        label="Flight level",
-        show_value=True,
-        include_input=True,
-    )
-    weight_ui = mo.ui.number(
-        *_ranges["weight-lb"], step=1000, value=start["weight_lb"], label="Weight (lb)"
-    )
     area_ui = mo.ui.number(
         *_ranges["wing-area-ft2"],
         step=10,
@@ -372,11 +361,6 @@ def _(aircraft_error, aircraft_file, aircraft_ui, airplane, start):
         label="Thickness ratio t/c",
         show_value=True,
     )
-    _law = {v: k for k, v in FUEL_LAW_OPTIONS.items()}.get(
-        start["fuel_law"], "(d) TSFC0·√θ·(1+M)^n"
-    )
-    fuel_law_ui = mo.ui.dropdown(FUEL_LAW_OPTIONS, value=_law, label="Fuel law")
-    wave_ui = mo.ui.switch(value=bool(start["wave_drag"]), label="Wave drag")
     # Engines operating: every count from all of them down to one (engine out, OEI).
     _count = max(engine.count for engine in airplane.engines.values())
     _operating = {
@@ -389,6 +373,44 @@ def _(aircraft_error, aircraft_file, aircraft_ui, airplane, start):
         value=next((k for k, v in _operating.items() if v == _asked), None),
         label="Engines operating",
     )
+    # Shown by the cell that makes them: a cell that only displayed them would re-run (and
+    # re-send all the controls) on every change of any of them.
+    mo.output.replace(
+        mo.vstack(
+            [
+                mo.hstack([aircraft_ui, aircraft_file, engine_ui, engines_ui], wrap=True),
+                mo.hstack([area_ui, sweep_ui, korn_ui, tc_ui], wrap=True),
+                mo.callout(aircraft_error or _engine_error, kind="danger")
+                if aircraft_error or _engine_error
+                else mo.md(""),
+            ]
+        )
+    )
+    return area_ui, engine_ui, engines_ui, korn_ui, sweep_ui, tc_ui
+
+
+@app.cell
+def _(start):
+    # The flight condition's controls, independent of the airplane.
+    _ranges = {key: (low, high) for key, (low, high, _) in CONTROL_RANGES.items()}
+    _fl_low, _fl_high = (round(ft / 100) for ft in _ranges["altitude-ft"])
+    altitude_ui = mo.ui.slider(
+        _fl_low,
+        _fl_high,
+        step=1,
+        value=round(start["altitude_ft"] / 100),
+        label="Flight level",
+        show_value=True,
+        include_input=True,
+    )
+    weight_ui = mo.ui.number(
+        *_ranges["weight-lb"], step=1000, value=start["weight_lb"], label="Weight (lb)"
+    )
+    _law = {v: k for k, v in FUEL_LAW_OPTIONS.items()}.get(
+        start["fuel_law"], "(d) TSFC0·√θ·(1+M)^n"
+    )
+    fuel_law_ui = mo.ui.dropdown(FUEL_LAW_OPTIONS, value=_law, label="Fuel law")
+    wave_ui = mo.ui.switch(value=bool(start["wave_drag"]), label="Wave drag")
     _rating = {v: k for k, v in RATING_OPTIONS.items()}.get(start["rating"], "MCT")
     rating_ui = mo.ui.dropdown(RATING_OPTIONS, value=_rating, label="Max-level rating")
     ci_ui = mo.ui.text(value=", ".join(f"{c:g}" for c in start["cost_index"]), label="Cost indices")
@@ -401,37 +423,15 @@ def _(aircraft_error, aircraft_file, aircraft_ui, airplane, start):
         value=start["reserve_fraction"],
         label="Reserve fraction",
     )
-    # Shown by the cell that makes them: a cell that only displayed them would re-run (and
-    # re-send all the controls) on every change of any of them.
     mo.output.replace(
         mo.vstack(
             [
-                mo.hstack([aircraft_ui, aircraft_file, engine_ui, fuel_law_ui, wave_ui], wrap=True),
-                mo.hstack([engines_ui, rating_ui], wrap=True),
-                mo.hstack([altitude_ui, weight_ui, area_ui, isa_ui, reserve_ui], wrap=True),
-                mo.hstack([sweep_ui, korn_ui, tc_ui, ci_ui], wrap=True),
-                mo.callout(aircraft_error or _engine_error, kind="danger")
-                if aircraft_error or _engine_error
-                else mo.md(""),
+                mo.hstack([altitude_ui, weight_ui, isa_ui, reserve_ui], wrap=True),
+                mo.hstack([fuel_law_ui, wave_ui, rating_ui, ci_ui], wrap=True),
             ]
         )
     )
-    return (
-        altitude_ui,
-        area_ui,
-        ci_ui,
-        engine_ui,
-        engines_ui,
-        fuel_law_ui,
-        isa_ui,
-        korn_ui,
-        rating_ui,
-        reserve_ui,
-        sweep_ui,
-        tc_ui,
-        wave_ui,
-        weight_ui,
-    )
+    return altitude_ui, ci_ui, fuel_law_ui, isa_ui, rating_ui, reserve_ui, wave_ui, weight_ui
 
 
 @app.cell

@@ -171,6 +171,14 @@ def test_explorer_follows_weight_and_fuel_law(browser, explorer_url):
     page.get_by_text("×1 (engine out) MCT").first.wait_for(timeout=30_000)
     max_level = page.locator('table#points tr[data-point="max_level"]')
     assert "no level flight" in max_level.inner_text()
+
+    # A typo in the airplane file shows an error and leaves the flight condition as it was
+    shown_weight = weight.input_value()
+    airplane_file = page.locator("input").and_(page.get_by_label("Airplane file"))
+    airplane_file.fill("/nonexistent/plane.toml")
+    airplane_file.press("Enter")
+    page.get_by_text("does not exist").first.wait_for(timeout=30_000)
+    assert weight.input_value() == shown_weight and shown_weight != "400000"
     page.close()
 
 
