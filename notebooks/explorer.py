@@ -514,7 +514,7 @@ def _(chart, view):
         [
             mo.Html(f"<style>{selection_css(_picked)}</style>"),
             mo.md("**Selected point(s)** — double-click the chart to clear"),
-            mo.ui.table(_rows.drop("cost_index"), selection=None, show_download=False),
+            mo.Html(views.html_table(_rows, views.POINT_COLUMNS, "selected", "Selected")),
         ]
     )
     return

@@ -23,13 +23,23 @@ with app.setup:
 
 
 @app.function
+def axis_label(value) -> str:
+    """A filter's label for an axis value: 300,000 (not 300000.0), wave drag 'on'/'off'."""
+    if isinstance(value, bool):
+        return "on" if value else "off"
+    if isinstance(value, float):
+        return f"{value:,.0f}" if value.is_integer() else f"{value:g}"
+    return str(value)
+
+
+@app.function
 def axis_selection(ds, chosen: dict) -> dict:
     """Multiselect labels (strings) → typed axis values for `views.filter_frame`."""
     out = {}
     for axis, labels in chosen.items():
         if not labels:
             continue
-        by_label = {str(v): v for v in ds.axis_values(axis)}
+        by_label = {axis_label(v): v for v in ds.axis_values(axis)}
         out[axis] = [by_label[label] for label in labels if label in by_label]
     return out
 
@@ -132,7 +142,7 @@ def _(path_ui, picker):
 def _(ds):
     filters = mo.ui.dictionary(
         {
-            axis: mo.ui.multiselect([str(v) for v in ds.axis_values(axis)], label=axis)
+            axis: mo.ui.multiselect([axis_label(v) for v in ds.axis_values(axis)], label=axis)
             for axis in ds.axes()
         }
     )

@@ -84,8 +84,8 @@ DELTA_COLUMNS = (
     ("range_with", "range with nm", "{:,.0f}"),
     ("range_without", "range without nm", "{:,.0f}"),
     ("range_delta_pct", "Δrange %", "{:+.2f}"),
-    ("sar_with", "SAR with", "{:.2f}"),
-    ("sar_without", "SAR without", "{:.2f}"),
+    ("sar_with", "SAR with nm/1000 lb", "{:.2f}"),
+    ("sar_without", "SAR without nm/1000 lb", "{:.2f}"),
     ("sar_delta_pct", "ΔSAR %", "{:+.2f}"),
 )
 FUEL_LAW_COLUMNS = (
