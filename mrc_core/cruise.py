@@ -22,7 +22,7 @@ import numpy as np
 from . import drag, fuel, thrust
 from .aircraft import Aircraft, Engine, load_aircraft
 from .atmosphere import GAMMA, Atmosphere, isa
-from .objective import Params, excess_thrust_residual
+from .objective import Params, excess_thrust_residual, thrust_ratio_jet
 from .range_equation import breguet_range_m, specific_air_range_m_per_n
 from .solver import (
     LRC_SAR_FRACTION,
@@ -560,22 +560,15 @@ def _max_level_behind_md(p: Params, wave, thrust_terms, roots: dict[str, Root]) 
     unsolved = md.converged & ~level.converged
     if not unsolved.any():
         return level
-    shape = unsolved.shape
-    sub = Params(*(_points(v, shape, unsolved) for v in p))
-    sub_wave = _points(wave, shape, unsolved)
-    sub_thrust = tuple(_points(v, shape, unsolved) for v in thrust_terms)
+    sub, sub_wave, sub_thrust = _at_points(unsolved, p, wave, thrust_terms)
     mach_md = md.mach[unsolved]
     margin_md, _ = excess_thrust_residual(mach_md, sub, sub_wave, sub_thrust)
     gain = _thrust_gain_below(mach_md, sub_thrust)
     candidate = (margin_md < 0.0) & (margin_md + gain > 0.0)
     if not candidate.any():
         return level
-    sub, sub_wave, sub_thrust, mach_md = (
-        Params(*(_points(v, mach_md.shape, candidate) for v in sub)),
-        _points(sub_wave, mach_md.shape, candidate),
-        tuple(_points(v, mach_md.shape, candidate) for v in sub_thrust),
-        mach_md[candidate],
-    )
+    sub, sub_wave, sub_thrust = _at_points(candidate, sub, sub_wave, sub_thrust)
+    mach_md = mach_md[candidate]
     peak = _excess_peak(mach_md, sub, sub_wave, sub_thrust)
     peak_excess, _ = excess_thrust_residual(peak, sub, sub_wave, sub_thrust)
     found = newton_bracketed(
@@ -592,11 +585,11 @@ def _max_level_behind_md(p: Params, wave, thrust_terms, roots: dict[str, Root]) 
 def _thrust_gain_below(mach_md, thrust_terms):
     """The most τ (eq 24) rises from M_MD over BEHIND_MD_GRID·M_MD: τ is a parabola in M, so at
     the scan's low end or at its vertex (where inside)."""
-    t0, d1, d2 = thrust_terms
+    _, d1, d2 = thrust_terms
     low = BEHIND_MD_GRID[0] * mach_md
     vertex = np.where(d2 > 0.0, -d1 / (2.0 * np.where(d2 > 0.0, d2, 1.0)), low)
-    machs = (low, np.clip(vertex, low, mach_md))
-    tau = [t0 * (1.0 + (d1 + d2 * m) * m) for m in (*machs, mach_md)]
+    machs = (low, np.clip(vertex, low, mach_md), mach_md)
+    tau = [thrust_ratio_jet(m, thrust_terms)[0] for m in machs]
     return np.maximum(np.maximum(tau[0], tau[1]) - tau[2], 0.0)
 
 
@@ -605,7 +598,8 @@ def _excess_peak(mach_md, p, wave, thrust_terms):
     parabola through the best grid point and its neighbours (the grid's end, at an end)."""
     grid = BEHIND_MD_GRID[:, None] * mach_md
     excess, _ = excess_thrust_residual(grid, p, wave, thrust_terms)
-    best = np.clip(np.argmax(excess, axis=0), 1, grid.shape[0] - 2)
+    argmax = np.argmax(excess, axis=0)
+    best = np.clip(argmax, 1, grid.shape[0] - 2)
     columns = np.arange(mach_md.size)
     f0, f1, f2 = (excess[best + k, columns] for k in (-1, 0, 1))
     h = (BEHIND_MD_GRID[1] - BEHIND_MD_GRID[0]) * mach_md
@@ -613,13 +607,18 @@ def _excess_peak(mach_md, p, wave, thrust_terms):
     with np.errstate(divide="ignore", invalid="ignore"):
         offset = np.where(curvature < 0.0, 0.5 * h * (f0 - f2) / curvature, 0.0)
     vertex = grid[best, columns] + np.clip(offset, -h, h)
-    return np.where(np.argmax(excess, axis=0) == grid.shape[0] - 1, mach_md, vertex)
+    return np.where(argmax == grid.shape[0] - 1, mach_md, vertex)
 
 
-def _points(value, shape, mask):
-    """`value` at the points of `mask` (a scalar stays a scalar)."""
-    array = np.asarray(value)
-    return value if array.ndim == 0 else np.broadcast_to(array, shape)[mask]
+def _at_points(mask, p: Params, wave, thrust_terms):
+    """The model constants, wave flags and thrust terms at the points of `mask` (a scalar stays
+    a scalar)."""
+
+    def at(value):
+        array = np.asarray(value)
+        return value if array.ndim == 0 else np.broadcast_to(array, mask.shape)[mask]
+
+    return Params(*map(at, p)), at(wave), tuple(map(at, thrust_terms))
 
 
 @dataclass(frozen=True)

@@ -43,7 +43,10 @@ with app.setup:
     }
     RATING_OPTIONS = {"MCT": "mct", "TOGA": "toga"}
     # command-line choices checked on their own (the engine, against the airplane, later)
-    STRING_CHOICES = {"fuel-law": tuple(FUEL_LAW_OPTIONS.values()), "rating": ("mct", "toga")}
+    STRING_CHOICES = {
+        "fuel-law": tuple(FUEL_LAW_OPTIONS.values()),
+        "rating": tuple(RATING_OPTIONS.values()),
+    }
     # The controls' ranges (low, high, unit): a command-line value outside its control's range
     # is refused with a message, never clamped.
     CONTROL_RANGES = {

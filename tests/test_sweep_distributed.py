@@ -57,11 +57,17 @@ def test_sigkill_then_resume_gives_the_same_dataset(reference, tmp_path):
     assert 5 <= killed_at < N_CHUNKS, "the run was not interrupted part-way"
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "running"
+    assert_resume_completes(args, out, expected, killed_at)
+
+
+def assert_resume_completes(args, out, expected, committed: int) -> None:
+    """Rerunning the command finishes the dataset, skips the `committed` chunks, and gives the
+    uninterrupted run's dataset."""
     done = subprocess.run(args, cwd=REPO, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "complete"
-    assert manifest["timing"]["runs"][-1]["chunks_skipped"] >= killed_at
+    assert manifest["timing"]["runs"][-1]["chunks_skipped"] >= committed
     assert_same_dataset(out, expected)
 
 
@@ -124,12 +130,7 @@ def test_ctrl_c_with_workers_prints_one_line_and_resumes(reference, tmp_path):
     while _session_processes(proc.pid) and time.time() < deadline:
         time.sleep(0.1)
     assert _session_processes(proc.pid) == [], "processes of the sweep outlived it"
-    done = subprocess.run(args, cwd=REPO, capture_output=True, text=True, timeout=300)
-    assert done.returncode == 0, done.stderr
-    manifest = json.loads((out / "manifest.json").read_text())
-    assert manifest["status"] == "complete"
-    assert manifest["timing"]["runs"][-1]["chunks_skipped"] >= interrupted_at
-    assert_same_dataset(out, expected)
+    assert_resume_completes(args, out, expected, interrupted_at)
 
 
 def _local_cluster():
